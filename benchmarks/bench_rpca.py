@@ -1,0 +1,262 @@
+"""Benchmark of masked Robust PCA: reference (full SVD), tensorly.robust_pca, intrashape.
+
+One script, one run. Prints a Markdown table. Usage::
+
+    /tmp/venv/bin/python benchmarks/bench_rpca.py [--quick] [--threads N] [--ref-max-time S]
+
+Synthetic D (m x n) = planted rank-3 L + 5% sparse gross errors (uniform in [-10, 10]) with one
+contiguous missing block (20% of the rows) per column, m = 30,000 and n in {36, 161, 1000};
+plus ``results/matrix/high.npz`` (keys D, observed) when it exists. Errors are relative
+Frobenius errors of A against L on Omega and on its complement. Memory is the tracemalloc peak
+of each call (numpy/scipy arrays; LAPACK workspace malloc'ed inside numpy.linalg is not seen),
+as a multiple of the size of D in float64.
+
+tensorly's robust_pca solves ``sum_i reg_J ||A_(i)||_* + reg_E ||E||_1`` over the two
+unfoldings of a matrix, i.e. ``2 reg_J ||A||_* + reg_E ||E||_1``: reg_J = 0.5 and reg_E = lam
+give Eq. (15). Its mask is 1/True where observed (threshold ``mask * reg_E / mu`` is 0 off
+Omega, so E is free there, as in Eq. 15); missing entries of X are passed as 0. Its stopping
+rule is absolute, ``||X - D - E||_F <= tol`` and ``max_i ||J_i - D||_F <= tol``, so we pass
+``tol = 1e-7 * ||P_Omega(D)||_F``. "tensorly (matched)" also uses our mu schedule
+(mu_init = 1.25/||D||_2, learning_rate = 1.5, mu_max = 1e7 mu_init); "tensorly (default)"
+keeps its defaults (mu_init = 1e-4, learning_rate = 1.1, mu_max = 1e10).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from rpca_reference import reference_rpca  # noqa: E402
+
+from intrashape.rpca import masked_rpca  # noqa: E402
+
+TOL = 1e-7
+
+
+def planted(m, n, rank=3, frac=0.05, block=0.2, seed=0):
+    rng = np.random.default_rng(seed)
+    L = rng.standard_normal((m, rank)) @ rng.standard_normal((rank, n)) / np.sqrt(rank)
+    S = np.zeros((m, n))
+    hit = rng.random((m, n)) < frac
+    S[hit] = rng.uniform(-10, 10, hit.sum())
+    mask = np.ones((m, n), dtype=bool)
+    size = int(block * m)
+    for j in range(n):
+        start = rng.integers(0, m - size)
+        mask[start : start + size, j] = False
+    D = L + S
+    D[~mask] = np.nan
+    return L, D, mask
+
+
+def measure(fn):
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    out = fn()
+    elapsed = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return out, elapsed, peak
+
+
+def run_tensorly(D0, mask, lam, n_iter_max, matched):
+    import tensorly
+    from tensorly.decomposition import robust_pca
+
+    tensorly.set_backend("numpy")
+    normF = np.linalg.norm(D0)
+    kw = dict(mask=mask, reg_E=lam, reg_J=0.5, tol=TOL * normF, n_iter_max=n_iter_max)
+    if matched:
+        mu0 = 1.25 / np.linalg.norm(D0, 2)
+        kw.update(mu_init=mu0, learning_rate=1.5, mu_max=1e7 * mu0)
+    A, E, errs = robust_pca(D0, return_errors=True, verbose=0, **kw)
+    res = np.asarray(errs) / normF
+    return dict(A=A, iterations=len(errs), residual=float(res[-1]))
+
+
+def row(name, n, A, elapsed, peak, nbytes, iters, resid, L, mask, note=""):
+    if L is not None:
+        eo = np.linalg.norm((A - L)[mask]) / np.linalg.norm(L[mask])
+        ec = np.linalg.norm((A - L)[~mask]) / np.linalg.norm(L[~mask])
+        errs = f"{eo:.1e} | {ec:.1e}"
+    else:
+        errs = "n/a | n/a"
+    return dict(
+        name=name,
+        n=n,
+        time=elapsed,
+        iters=iters,
+        per_iter=elapsed / max(iters, 1),
+        mem=peak / nbytes,
+        resid=resid,
+        errs=errs,
+        note=note,
+    )
+
+
+def bench(label, D, mask, L, args, tl_default_iters):
+    m, n = D.shape
+    nbytes = m * n * 8
+    rows = []
+    D0 = np.where(mask, D, 0.0)
+    print(f"# {label}: m={m} n={n} load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+
+    res, el, pk = measure(lambda: masked_rpca(D, mask))
+    ours = row("ours float64", n, res.A, el, pk, nbytes, res.iterations, res.residuals[-1], L, mask)
+    ours["rank"] = res.rank
+    rows.append(ours)
+    A64 = res.A
+    del res
+
+    r32, el, pk = measure(lambda: masked_rpca(D, mask, dtype=np.float32, tol=1e-6))
+    d32 = np.linalg.norm(r32.A - A64) / np.linalg.norm(A64)
+    rows.append(
+        row(
+            "ours float32 (tol 1e-6)",
+            n,
+            r32.A.astype(np.float64),
+            el,
+            pk,
+            nbytes,
+            r32.iterations,
+            r32.residuals[-1],
+            L,
+            mask,
+            f"rel. diff to float64 A {d32:.1e}",
+        )
+    )
+    del r32
+    print(f"  ours done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+
+    ref, el, pk = measure(lambda: reference_rpca(D, mask, tol=TOL, max_time=args.ref_max_time))
+    note = f"stopped by --ref-max-time {args.ref_max_time:.0f}s" if ref["timed_out"] else ""
+    dref = np.linalg.norm(ref["A"] - A64) / np.linalg.norm(ref["A"])
+    note = (note + "; " if note else "") + f"rel. diff ours vs ref A {dref:.1e}"
+    rows.append(
+        row(
+            "reference (full SVD)",
+            n,
+            ref["A"],
+            el,
+            pk,
+            nbytes,
+            ref["iterations"],
+            ref["residuals"][-1],
+            L,
+            mask,
+            note,
+        )
+    )
+    del ref
+    print(f"  ref done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+
+    tl_iters = args.tl_matched_iters if n >= 1000 else 1000
+    out, el, pk = measure(lambda: run_tensorly(D0, mask, 1 / np.sqrt(max(m, n)), tl_iters, True))
+    note = f"n_iter_max={tl_iters} (per-iteration timing only)" if n >= 1000 else ""
+    rows.append(
+        row(
+            "tensorly (matched)",
+            n,
+            out["A"],
+            el,
+            pk,
+            nbytes,
+            out["iterations"],
+            out["residual"],
+            L,
+            mask,
+            note,
+        )
+    )
+    del out
+    print(f"  tensorly matched done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+    if tl_default_iters:
+        out, el, pk = measure(
+            lambda: run_tensorly(D0, mask, 1 / np.sqrt(max(m, n)), tl_default_iters, False)
+        )
+        rows.append(
+            row(
+                "tensorly (default)",
+                n,
+                out["A"],
+                el,
+                pk,
+                nbytes,
+                out["iterations"],
+                out["residual"],
+                L,
+                mask,
+                f"n_iter_max={tl_default_iters}",
+            )
+        )
+        print(f"  tensorly default done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+    return rows
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="m=3000, n in {36, 161, 300}")
+    p.add_argument("--threads", type=int, default=None, help="BLAS threads (threadpoolctl)")
+    p.add_argument("--ref-max-time", type=float, default=300.0)
+    p.add_argument("--tl-matched-iters", type=int, default=2, help="tensorly iters at n>=1000")
+    p.add_argument("--tl-default-iters", type=int, default=300)
+    args = p.parse_args()
+
+    if args.threads:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(args.threads)
+    from threadpoolctl import threadpool_info
+
+    blas = ", ".join(f"{i['internal_api']} {i['num_threads']} threads" for i in threadpool_info())
+    m, ns = (3000, (36, 161, 300)) if args.quick else (30000, (36, 161, 1000))
+    print(f"command: {' '.join(sys.argv)}")
+    print(f"BLAS: {blas}; cpus: {os.cpu_count()}; load at start: {os.getloadavg()}")
+    print(
+        f"numpy {np.__version__}; tol {TOL}; lam = 1/sqrt(max(m, n)); memory = tracemalloc "
+        "peak / (m*n*8 bytes)\n"
+    )
+    all_rows = []
+    for n in ns:
+        L, D, mask = planted(m, n)
+        all_rows += bench(
+            f"synthetic {m}x{n}", D, mask, L, args, args.tl_default_iters if n <= 161 else 0
+        )
+    real = Path("results/matrix/high.npz")
+    if real.exists():
+        with np.load(real, allow_pickle=False) as z:
+            D, obs = z["D"].astype(np.float64), z["observed"].astype(bool)
+        if obs.shape != D.shape and obs.shape[0] * 3 == D.shape[0]:
+            obs = np.repeat(obs, 3, axis=0)
+        all_rows += bench(f"faces {real}", D, obs, None, args, args.tl_default_iters)
+    else:
+        print(f"note: {real} not found; real faces matrix skipped\n")
+
+    print(
+        "| n | method | time s | iters | s/iter | peak mem / D | final resid | "
+        "err A on Omega | err A off Omega | time ratio vs ours | notes |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in all_rows:
+        base = next(x for x in all_rows if x["n"] == r["n"] and x["name"] == "ours float64")
+        ratio = r["time"] / base["time"]
+        pratio = r["per_iter"] / base["per_iter"]
+        print(
+            f"| {r['n']} | {r['name']} | {r['time']:.2f} | {r['iters']} | {r['per_iter']:.3f} "
+            f"| {r['mem']:.2f} | {r['resid']:.1e} | {r['errs']} | {ratio:.1f}x "
+            f"(per iter {pratio:.1f}x) | {r['note']} |"
+        )
+    print(f"\nload at end: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()

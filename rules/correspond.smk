@@ -1,0 +1,59 @@
+# Per-sample correspondence (Sec. 3.2, Algorithm 1): rigid alignment, then template deformation
+# and nearest neighbours with a threshold.
+
+
+rule align:
+    input:
+        sample="results/normalized/{sample}.npz",
+        template="results/template/template.npz",
+        code=code("io", "align", "normalize"),
+    output:
+        "results/aligned/{sample}.npz",
+    params:
+        estimate_scale=config["align"]["estimate_scale"],
+        trim=config["align"]["trim"],
+        max_iter=config["align"]["max_iter"],
+        seed=config["seed"],
+    log:
+        "results/logs/align/{sample}.log",
+    benchmark:
+        "results/benchmarks/align/{sample}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/align.py"
+
+
+rule match:
+    input:
+        aligned="results/aligned/{sample}.npz",
+        sample="results/normalized/{sample}.npz",
+        template="results/template/template.npz",
+        code=code("io", "deform", "correspond", "evaluate"),
+    output:
+        "results/matched/{sample}.npz",
+    params:
+        method=config["match"]["method"],
+        max_distance=config["match"]["max_distance"],
+        substitute=config["match"]["substitute"],
+        null_margin=config["match"]["null_margin"],
+        deform={
+            k: config["match"][k] for k in ("beta", "lam", "w", "max_iter", "max_points")
+        },
+        seed=config["seed"],
+    log:
+        "results/logs/match/{sample}.log",
+    benchmark:
+        "results/benchmarks/match/{sample}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/match.py"

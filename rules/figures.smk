@@ -1,0 +1,48 @@
+# Figures: inputs beside restorations for every cluster, and the per-sample summary.
+
+
+rule figure_cluster:
+    input:
+        refined="results/refine/cluster_{cluster}.npz",
+        matrix="results/matrix/high.npz",
+        template="results/template/template.npz",
+        code=code("io", "figures"),
+    output:
+        report(
+            "results/figures/clusters/cluster_{cluster}.png",
+            caption="../report/cluster.rst",
+            category="Restoration",
+            labels={"cluster": "{cluster}"},
+        ),
+    log:
+        "results/logs/figures/cluster_{cluster}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/figure_cluster.py"
+
+
+rule figure_summary:
+    input:
+        summary="results/summary.tsv",
+        code=code("figures"),
+    output:
+        report(
+            "results/figures/summary.png",
+            caption="../report/summary.rst",
+            category="Restoration",
+        ),
+    log:
+        "results/logs/figures/summary.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/figure_summary.py"

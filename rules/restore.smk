@@ -1,0 +1,104 @@
+# Group stages (Secs. 3.3 and 4.1): the data matrices, rough restoration of all samples,
+# clustering, and per-cluster refinement at high resolution.
+
+
+rule assemble:
+    input:
+        matched=collect("results/matched/{sample}.npz", sample=SAMPLES),
+        code=code("io", "matrix"),
+    output:
+        "results/matrix/{res}.npz",
+    params:
+        samples=SAMPLES,
+        max_missing_fraction=config["restore"]["max_missing_fraction"],
+    log:
+        "results/logs/assemble/{res}.log",
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/assemble.py"
+
+
+rule restore_rough:
+    input:
+        matrix="results/matrix/low.npz",
+        code=code("io", "rpca", "restore"),
+    output:
+        "results/restore_rough/low.npz",
+    params:
+        c=config["restore"]["c"],
+        tol=config["restore"]["tol"],
+        max_iter=config["restore"]["max_iter"],
+    log:
+        "results/logs/restore_rough.log",
+    benchmark:
+        "results/benchmarks/restore_rough.tsv"
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=30,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/restore_rough.py"
+
+
+checkpoint cluster:
+    input:
+        rough="results/restore_rough/low.npz",
+        code=code("io", "cluster", "figures"),
+    output:
+        clusters="results/clusters.tsv",
+        groups="results/cluster/refine_groups.tsv",
+        linkage="results/cluster/linkage.npz",
+        dendrogram=report(
+            "results/figures/dendrogram.png",
+            caption="../report/dendrogram.rst",
+            category="Clustering",
+        ),
+    params:
+        linkage=config["cluster"]["linkage"],
+        n_clusters=config["cluster"]["n_clusters"],
+        height=config["cluster"]["height"],
+        min_cluster_size=config["cluster"]["min_cluster_size"],
+        labels=dict(zip(SAMPLES, SHEET.column("label"))),
+    log:
+        "results/logs/cluster.log",
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/cluster.py"
+
+
+rule refine:
+    input:
+        matrix="results/matrix/high.npz",
+        groups="results/cluster/refine_groups.tsv",
+        clusters="results/clusters.tsv",
+        code=code("io", "rpca", "restore"),
+    output:
+        "results/refine/cluster_{cluster}.npz",
+    params:
+        c=config["restore"]["c"],
+        tol=config["restore"]["tol"],
+        max_iter=config["restore"]["max_iter"],
+    log:
+        "results/logs/refine/cluster_{cluster}.log",
+    benchmark:
+        "results/benchmarks/refine/cluster_{cluster}.tsv"
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=60,
+    conda:
+        "../envs/intrashape.yaml"
+    script:
+        "../scripts/refine.py"

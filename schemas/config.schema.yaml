@@ -1,0 +1,287 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: >-
+  intrashape workflow configuration. Every key but `samples` has a default; unknown keys are
+  rejected so that a typo is an error, not a silently ignored setting.
+type: object
+additionalProperties: false
+required: [samples]
+properties:
+  samples:
+    type: string
+    description: >-
+      Path of the sample sheet (TSV), relative to the working directory or, failing that, to
+      the workflow's folder (so `--directory elsewhere` works with the bundled demo sheets).
+  seed:
+    type: integer
+    description: Seed of every random step (subsampling, damage, deformation).
+    default: 0
+  template:
+    type: string
+    description: >-
+      Template sample id, or `auto`: the sample with the most points (vertices, contour points
+      or foreground pixels) among those not scheduled for damage; ties go to the first in the sheet.
+    default: auto
+  roi:
+    description: >-
+      Region of interest of the template in normalised template coordinates (centred, unit RMS
+      radius): null for all, {box: {min: [...], max: [...]}} or {sphere: {center: [...], radius: r}}.
+    default: null
+    oneOf:
+      - type: "null"
+      - type: object
+        additionalProperties: false
+        required: [box]
+        properties:
+          box:
+            type: object
+            additionalProperties: false
+            required: [min, max]
+            properties:
+              min: {type: array, items: {type: number}, minItems: 2, maxItems: 3}
+              max: {type: array, items: {type: number}, minItems: 2, maxItems: 3}
+      - type: object
+        additionalProperties: false
+        required: [sphere]
+        properties:
+          sphere:
+            type: object
+            additionalProperties: false
+            required: [center, radius]
+            properties:
+              center: {type: array, items: {type: number}, minItems: 2, maxItems: 3}
+              radius: {type: number, exclusiveMinimum: 0}
+  resolution:
+    type: object
+    description: Number of template sampling points for the rough and the refined restoration.
+    additionalProperties: false
+    default: {}
+    properties:
+      low:
+        type: integer
+        minimum: 10
+        description: Points of the low-resolution template (rough restoration and clustering).
+        default: 1000
+      high:
+        type: integer
+        minimum: 10
+        description: Points of the high-resolution template (refinement and export); the paper uses 10,000.
+        default: 10000
+  align:
+    type: object
+    description: Multi-start rigid ICP of each sample to the template (Sec. 3.2.1).
+    additionalProperties: false
+    default: {}
+    properties:
+      estimate_scale:
+        type: boolean
+        description: Also refine the scale during ICP (corrects the RMS scale of damaged samples).
+        default: false
+      trim:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        description: Fraction of closest pairs kept in each ICP iteration.
+        default: 0.9
+      max_iter:
+        type: integer
+        minimum: 1
+        description: ICP iterations of the final refinement.
+        default: 100
+  match:
+    type: object
+    description: Non-rigid template deformation and nearest-neighbour correspondences (Algorithm 1).
+    additionalProperties: false
+    default: {}
+    properties:
+      method:
+        type: string
+        enum: [cpd, none]
+        description: "Deformation of the template: `cpd` (coherent point drift) or `none` (rigid only)."
+        default: cpd
+      max_distance:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          Distance threshold, in units of the template's RMS radius: template points with no
+          sample point this close are null (missing) points.
+        default: 0.05
+      null_margin:
+        type: number
+        minimum: 0
+        description: >-
+          Template points within this distance (RMS-radius units) of a null point become null
+          too: next to a hole the nearest partner lies on the hole's rim and is wrong.
+        default: 0.05
+      substitute:
+        type: string
+        enum: [bbox, hull, template]
+        description: Where null points are put in D (Sec. 3.2.2); masked RPCA ignores their values.
+        default: bbox
+      beta:
+        type: number
+        exclusiveMinimum: 0
+        description: CPD kernel width (smoothness of the deformation), in RMS-radius units.
+        default: 2.0
+      lam:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          CPD regularisation weight (larger is stiffer). Stiff (10) keeps the template from
+          being pulled into a sample's holes, so they are found as null points; 2D contours
+          with fine detail want a softer, more local fit (e.g. beta 0.5, lam 0.5).
+        default: 10.0
+      w:
+        type: number
+        minimum: 0
+        exclusiveMaximum: 1
+        description: CPD outlier weight.
+        default: 0.1
+      max_iter:
+        type: integer
+        minimum: 1
+        description: CPD EM iterations.
+        default: 100
+      max_points:
+        type: integer
+        minimum: 10
+        description: Points of template and sample used to fit the deformation (seeded subsample).
+        default: 1500
+  restore:
+    type: object
+    description: Masked Robust PCA restoration (Eq. 15, Algorithm 2).
+    additionalProperties: false
+    default: {}
+    properties:
+      c:
+        type: number
+        exclusiveMinimum: 0
+        description: lambda = c / sqrt(m), m the length of a shape vector (Sec. 3.4.2).
+        default: 1.0
+      tol:
+        type: number
+        exclusiveMinimum: 0
+        description: Stopping tolerance on ||D - A - E||_F / ||D||_F.
+        default: 1.0e-7
+      max_iter:
+        type: integer
+        minimum: 1
+        description: Maximum ALM iterations.
+        default: 1000
+      max_missing_fraction:
+        type: number
+        minimum: 0
+        maximum: 1
+        description: >-
+          A sample whose match leaves more of the template null is flagged: restored from the
+          rest of the group but kept out of the group's own restoration and clustering.
+        default: 0.5
+      merge:
+        type: boolean
+        description: Export the confidence-weighted merge of measured and restored points (Sec. 4.1.2) instead of the restoration alone.
+        default: true
+  cluster:
+    type: object
+    description: Hierarchical clustering of the rough restorations (Sec. 4.1).
+    additionalProperties: false
+    default: {}
+    properties:
+      linkage:
+        type: string
+        enum: [average, complete, single, ward, weighted]
+        description: Linkage criterion over Euclidean distances.
+        default: average
+      n_clusters:
+        type: [integer, "null"]
+        minimum: 1
+        description: Cut into this many clusters (used when `height` is null).
+        default: 2
+      height:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: Cut the dendrogram at this height instead (overrides n_clusters).
+        default: null
+      min_cluster_size:
+        type: integer
+        minimum: 2
+        description: A smaller cluster is enlarged bottom-up through the dendrogram for its refinement.
+        default: 4
+  damage:
+    type: object
+    description: >-
+      Seeded synthetic damage for demonstrations and evaluation: the listed samples are replaced
+      in the group by damaged copies; the originals are kept aside as ground truth.
+    additionalProperties: false
+    default: {}
+    properties:
+      samples:
+        type: array
+        items: {type: string}
+        description: Sample ids to damage.
+        default: []
+      fraction:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Fraction of the shape's points in the cut region.
+        default: 0.15
+      mode:
+        type: string
+        enum: [cut, smooth, plane]
+        description: "`cut`: region removed; `smooth`: refilled with a smooth patch (Fig. 6); `plane`: moved onto the bounding-box plane (Fig. 7)."
+        default: cut
+  verify:
+    type: object
+    description: >-
+      The verification study of Sec. 3.4.1 (target `verify_all`): complete samples of the
+      high-resolution matrix get seeded damaged copies and are restored by plain RPCA (Eq. 7),
+      masked RPCA (Eq. 15), the group's mean shape and PCA completion.
+    additionalProperties: false
+    default: {}
+    properties:
+      n_originals:
+        type: integer
+        minimum: 2
+        description: Complete samples used as ground truth (the first ones in sheet order with no null point).
+        default: 6
+      n_damaged:
+        type: integer
+        minimum: 1
+        description: Damaged copies of each original.
+        default: 5
+      fraction:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Share of points in each copy's damaged region (0.45 is the paper's "nearly half").
+        default: 0.3
+      mode:
+        type: string
+        enum: [cut, smooth, plane]
+        description: "`cut`: region missing (null points on the bounding box); `smooth`: refilled with a smooth patch; `plane`: on the bounding-box plane."
+        default: cut
+      variants:
+        type: array
+        items: {type: string, enum: [paper, held_out, isolated]}
+        description: >-
+          `paper`: the group holds the originals and all copies (6 + 30); `held_out`: a copy
+          is restored from a group without its own original; `isolated`: without its original
+          and without its sibling copies.
+        default: [paper, held_out]
+  c_study:
+    type: object
+    description: Parameter study of c in lambda = c / sqrt(m) (Sec. 3.4.2, Fig. 9).
+    additionalProperties: false
+    default: {}
+    properties:
+      values:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        description: Values of c whose restorations of the workflow's samples are drawn side by side (Fig. 9).
+        default: [2.0, 1.6, 1.0]
+      grid:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        description: Finer grid of c for the curve of verification error against c.
+        default: [0.25, 0.5, 0.75, 1.0, 1.25, 1.6, 2.0, 3.0]

@@ -1,0 +1,24 @@
+"""Rule evaluate: each damaged sample's error against its undamaged original (input units)."""
+
+from typing import TYPE_CHECKING
+
+import pandas as pd
+
+from intrashape.evaluate import restoration_error
+from intrashape.io import load_npz, read_shape
+from intrashape.logs import rule_logger
+
+if TYPE_CHECKING:
+    from snakemake.script import snakemake
+
+log = rule_logger(snakemake.log[0], "evaluate")
+rows = []
+for sample, restored, original in zip(
+    snakemake.params.samples, snakemake.input.restored, snakemake.input.originals, strict=True
+):
+    arrays = load_npz(restored, required=("points", "restored", "measured", "observed"))
+    truth = read_shape(original)
+    row = {"sample": sample, **restoration_error(arrays, truth.points, truth.faces)}
+    log.info("%s", row)
+    rows.append(row)
+pd.DataFrame(rows).to_csv(snakemake.output[0], sep="\t", index=False, float_format="%.6g")

@@ -1,0 +1,48 @@
+"""Rule match: deform the template onto one sample, then nearest neighbours (Algorithm 1)."""
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from intrashape.correspond import grow_null_region, match_points, substitute_null_points
+from intrashape.deform import fit_deformation
+from intrashape.io import load_npz, save_npz
+from intrashape.logs import rule_logger
+
+if TYPE_CHECKING:
+    from snakemake.script import snakemake
+
+sample = snakemake.wildcards.sample
+params = snakemake.params
+log = rule_logger(snakemake.log[0], f"match[{sample}]")
+target = load_npz(snakemake.input.aligned, required=("points",))["points"]
+faces = load_npz(snakemake.input.sample, required=("faces",))["faces"]
+tpl = load_npz(snakemake.input.template, required=("points", "low_points", "high_points"))
+options = params.deform if params.method == "cpd" else {}
+deformation = fit_deformation(params.method, tpl["points"], target, seed=params.seed, **options)
+(log.info if deformation else log.warning)("sample %s: %s", sample, deformation.message)
+arrays = {"deform_converged": np.bool_(bool(deformation))}
+for res in ("low", "high"):
+    deformed = deformation(tpl[f"{res}_points"])
+    corr = match_points(
+        deformed,
+        target,
+        max_distance=params.max_distance,
+        sample_faces=faces if len(faces) else None,
+    )
+    observed = grow_null_region(tpl[f"{res}_points"], corr.observed, params.null_margin)
+    arrays[f"{res}_points"] = substitute_null_points(
+        corr.points, observed, target, params.substitute
+    )
+    arrays[f"{res}_observed"] = observed
+    arrays[f"{res}_distance"] = corr.distance
+    log.info(
+        "sample %s, %s resolution: %.1f%% of %d template points are null points "
+        "(%.1f%% with the rim band)",
+        sample,
+        res,
+        100 * corr.missing_fraction,
+        len(deformed),
+        100 * (1 - observed.mean()),
+    )
+save_npz(snakemake.output[0], **arrays)

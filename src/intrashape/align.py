@@ -1,0 +1,252 @@
+"""Multi-start rigid alignment of a sample to the template by ICP (Sec. 3.2.1)."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from intrashape.normalize import Similarity
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """Result of :func:`align_rigid`; falsy when ICP did not converge.
+
+    Attributes
+    ----------
+    transform : Similarity
+        Maps the moving points onto the fixed points.
+    rms : float
+        RMS nearest-neighbour distance of the trimmed (inlier) moving points after alignment.
+    overlap : float
+        Fraction of moving points whose nearest fixed point is within ``3 * rms``.
+    converged : bool
+        Whether the best start converged within ``max_iter`` iterations.
+    message : str
+        What happened, for logs and warnings.
+    n_starts : int
+        How many initial poses were tried.
+    """
+
+    transform: Similarity
+    rms: float
+    overlap: float
+    converged: bool
+    message: str
+    n_starts: int
+
+    def __bool__(self) -> bool:
+        return self.converged
+
+
+def fit_similarity(
+    source: np.ndarray, target: np.ndarray, *, estimate_scale: bool = False
+) -> Similarity:
+    """Least-squares similarity (or rigid) transform mapping ``source`` onto ``target``.
+
+    Parameters
+    ----------
+    source, target : (n_points, dim) float arrays
+        Paired points.
+    estimate_scale : bool
+        Fit an isotropic scale too; otherwise the scale is 1.
+
+    Returns
+    -------
+    Similarity
+
+    Notes
+    -----
+    Umeyama (1991): SVD of the cross-covariance with a sign correction so that the rotation is
+    proper (reflections are never returned).
+    """
+    mu_s = source.mean(axis=0)
+    mu_t = target.mean(axis=0)
+    src = source - mu_s
+    tgt = target - mu_t
+    cov = tgt.T @ src / len(source)
+    u, sing, vt = np.linalg.svd(cov)
+    signs = np.ones(len(sing))
+    if np.linalg.det(u) * np.linalg.det(vt) < 0:
+        signs[-1] = -1.0
+    rotation = (u * signs) @ vt
+    scale = 1.0
+    if estimate_scale:
+        var_s = np.mean(np.sum(src**2, axis=1))
+        scale = float(np.sum(sing * signs) / var_s) if var_s > 0 else 1.0
+    translation = mu_t - scale * mu_s @ rotation.T
+    return Similarity(rotation, scale, translation)
+
+
+def _coarse_rotations(dim: int) -> list[np.ndarray]:
+    """The 24 rotations of the cube (3D) or 8 rotations by multiples of 45 degrees (2D)."""
+    if dim == 2:
+        angles = np.arange(8) * np.pi / 4
+        return [np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]) for a in angles]
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            r = np.zeros((3, 3))
+            r[np.arange(3), perm] = signs
+            if np.linalg.det(r) > 0:
+                out.append(r)
+    return out
+
+
+def principal_axis_starts(moving: np.ndarray, fixed: np.ndarray) -> list[Similarity]:
+    """Initial poses for ICP: principal axes matched with every sign, plus coarse rotations.
+
+    Principal axes are defined up to sign: every sign combination that gives a proper rotation
+    is returned (4 in 3D, 2 in 2D). Damage changes the principal axes of a sample, so the 24
+    rotations of the cube (3D) or 8 rotations by 45 degrees (2D) about the centroids are added;
+    together they leave no orientation more than about 60 degrees from a start.
+
+    Parameters
+    ----------
+    moving, fixed : (n, dim) float arrays
+
+    Returns
+    -------
+    list of Similarity
+        The identity pose (centroids matched) first.
+    """
+    dim = moving.shape[1]
+    mu_m = moving.mean(axis=0)
+    mu_f = fixed.mean(axis=0)
+    axes_m = np.linalg.eigh(np.cov((moving - mu_m).T))[1][:, ::-1]
+    axes_f = np.linalg.eigh(np.cov((fixed - mu_f).T))[1][:, ::-1]
+    rotations = []
+    for signs in itertools.product((1.0, -1.0), repeat=dim):
+        rotation = (axes_f * np.array(signs)) @ axes_m.T
+        if np.linalg.det(rotation) > 0:
+            rotations.append(rotation)
+    rotations = _coarse_rotations(dim)[:1] + rotations + _coarse_rotations(dim)[1:]
+    return [Similarity(r, 1.0, mu_f - mu_m @ r.T) for r in rotations]
+
+
+def _icp(moving, tree, fixed, init, *, max_iter, trim, estimate_scale, tol, scale_bounds):
+    """Trimmed ICP from the moving points to their nearest fixed points."""
+    transform = init
+    n_keep = max(moving.shape[1] + 1, int(round(trim * len(moving))))
+    previous = np.inf
+    rms = np.inf
+    for iteration in range(1, max_iter + 1):
+        moved = transform.apply(moving)
+        dist, index = tree.query(moved)
+        keep = np.argpartition(dist, n_keep - 1)[:n_keep]
+        rms = float(np.sqrt(np.mean(dist[keep] ** 2)))
+        if previous - rms < tol * max(rms, 1e-12):
+            return transform, rms, iteration, True
+        previous = rms
+        step = fit_similarity(moving[keep], fixed[index[keep]], estimate_scale=estimate_scale)
+        if estimate_scale and not scale_bounds[0] <= step.scale <= scale_bounds[1]:
+            clipped = float(np.clip(step.scale, *scale_bounds))
+            step = fit_similarity(moving[keep], fixed[index[keep]], estimate_scale=False)
+            step = Similarity(step.rotation, clipped, step.translation)
+        transform = step
+    return transform, rms, max_iter, False
+
+
+def align_rigid(
+    moving: np.ndarray,
+    fixed: np.ndarray,
+    *,
+    estimate_scale: bool = False,
+    max_iter: int = 60,
+    trim: float = 0.9,
+    max_points: int = 3000,
+    tol: float = 1e-6,
+    scale_bounds: tuple[float, float] = (0.67, 1.5),
+    seed: int = 0,
+) -> Alignment:
+    """Rigidly align ``moving`` (a sample) to ``fixed`` (the template) by multi-start ICP.
+
+    Every start of :func:`principal_axis_starts` runs a short trimmed ICP (Besl and McKay 1992)
+    on a seeded subsample; the start with the smallest trimmed RMS is refined to convergence.
+    Correspondences run from the sample to the template, so a sample that lacks a part of the
+    template (the common case for damaged scans) still finds a partner for every point; the
+    ``1 - trim`` worst pairs are ignored each iteration to tolerate extra parts and noise.
+
+    Parameters
+    ----------
+    moving : (n_moving, dim) float array
+        Sample points, normalised (Eq. 8).
+    fixed : (n_fixed, dim) float array
+        Template points, normalised.
+    estimate_scale : bool
+        Also refine an isotropic scale, clipped to ``scale_bounds``. Useful when damage biased
+        the RMS radius of Eq. (8).
+    max_iter : int
+        Iterations of the final refinement.
+    trim : float
+        Fraction of pairs kept each iteration, in (0, 1].
+    max_points : int
+        Size of the seeded subsamples used for the search over starts.
+    tol : float
+        Relative decrease of the trimmed RMS below which ICP has converged.
+    scale_bounds : (float, float)
+        Allowed scale range when ``estimate_scale``.
+    seed : int
+        Seed of the subsampling.
+
+    Returns
+    -------
+    Alignment
+
+    Raises
+    ------
+    ValueError
+        If the inputs are not finite arrays of equal dimension with enough points, or ``trim``
+        is outside (0, 1].
+    """
+    moving = np.asarray(moving, dtype=float)
+    fixed = np.asarray(fixed, dtype=float)
+    for name, arr in (("moving", moving), ("fixed", fixed)):
+        if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+            raise ValueError(f"{name} must be an (n, 2) or (n, 3) array, got {arr.shape}")
+        if len(arr) < arr.shape[1] + 1:
+            raise ValueError(f"{name} has {len(arr)} points; at least {arr.shape[1] + 1} needed")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} contains NaN or infinite coordinates")
+    if moving.shape[1] != fixed.shape[1]:
+        raise ValueError(
+            f"dimension mismatch: moving is {moving.shape[1]}D, fixed {fixed.shape[1]}D"
+        )
+    if not 0 < trim <= 1:
+        raise ValueError(f"trim must be in (0, 1], got {trim}")
+    rng = np.random.default_rng(seed)
+    sub_m = moving[rng.permutation(len(moving))[: max_points // 3]]
+    sub_f = fixed[rng.permutation(len(fixed))[:max_points]]
+    tree_sub = cKDTree(sub_f)
+    # Starts are compared and refined rigidly: with a free scale, ICP from a wrong start can
+    # shrink the sample into a part of the template. The scale is refined last, if asked.
+    rigid = dict(trim=trim, estimate_scale=False, tol=tol, scale_bounds=scale_bounds)
+    starts = principal_axis_starts(moving, fixed)
+    trials = [_icp(sub_m, tree_sub, sub_f, s, max_iter=15, **rigid) for s in starts]
+    best = min(trials, key=lambda trial: trial[1])[0]
+    tree = cKDTree(fixed)
+    transform, rms, iterations, converged = _icp(
+        moving, tree, fixed, best, max_iter=max_iter, **rigid
+    )
+    if estimate_scale:
+        transform, rms, more, converged = _icp(
+            moving,
+            tree,
+            fixed,
+            transform,
+            max_iter=max_iter,
+            **{**rigid, "estimate_scale": True},
+        )
+        iterations += more
+    dist = tree.query(transform.apply(moving))[0]
+    overlap = float(np.mean(dist <= 3 * rms)) if rms > 0 else 1.0
+    message = (
+        f"ICP converged in {iterations} iterations from the best of {len(starts)} starts "
+        f"(trimmed RMS {rms:.4g}, overlap {overlap:.2f})"
+        if converged
+        else f"ICP did not converge in {max_iter} iterations (trimmed RMS {rms:.4g})"
+    )
+    return Alignment(transform, rms, overlap, converged, message, len(starts))

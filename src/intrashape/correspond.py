@@ -1,0 +1,195 @@
+"""Nearest-neighbour correspondences with a threshold, null points and their substitution.
+
+Algorithm 1 and Sec. 3.2.2 of the paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, cKDTree
+
+from intrashape.evaluate import densify_surface
+
+SUBSTITUTIONS = ("bbox", "hull", "template")
+
+
+@dataclass(frozen=True)
+class Correspondence:
+    """Result of :func:`match_points`.
+
+    Attributes
+    ----------
+    points : (n_template, dim) float array
+        For each template point, its nearest sample point (null points: the deformed template
+        point itself, until :func:`substitute_null_points` replaces it).
+    observed : (n_template,) bool array
+        True where a partner was found within ``max_distance``; False marks a null point.
+    distance : (n_template,) float array
+        Distance from each deformed template point to its nearest sample point.
+    index : (n_template,) int array
+        Index of the nearest sample point (meaningful where observed; with ``sample_faces``
+        an index into the densified surface).
+    """
+
+    points: np.ndarray
+    observed: np.ndarray
+    distance: np.ndarray
+    index: np.ndarray
+
+    @property
+    def missing_fraction(self) -> float:
+        """Fraction of template points that are null points."""
+        return float(1.0 - self.observed.mean())
+
+
+def match_points(
+    deformed_template: np.ndarray,
+    sample_points: np.ndarray,
+    *,
+    max_distance: float,
+    sample_faces: np.ndarray | None = None,
+) -> Correspondence:
+    """Nearest sample point of every deformed template point, with a distance threshold.
+
+    With ``sample_faces`` the partner is the nearest point of the sample's surface, not only of
+    its vertices: the triangles are covered by a barycentric grid fine enough (a quarter of
+    ``max_distance``) that a coarse scan does not turn its vertex spacing into false null
+    points.
+
+    Parameters
+    ----------
+    deformed_template : (n_template, dim) float array
+        Template sampling points after the deformation towards the sample (Algorithm 1).
+    sample_points : (n_sample, dim) float array
+        The sample, in the same (normalised, aligned) frame.
+    max_distance : float
+        Template points with no sample point within this distance are null (missing) points.
+    sample_faces : (n_faces, 3) int array, optional
+        Triangles of a mesh sample.
+
+    Returns
+    -------
+    Correspondence
+
+    Raises
+    ------
+    ValueError
+        On shape mismatch, non-finite input or a non-positive threshold.
+    """
+    deformed_template = np.asarray(deformed_template, dtype=float)
+    sample_points = np.asarray(sample_points, dtype=float)
+    if deformed_template.ndim != 2 or sample_points.ndim != 2:
+        raise ValueError("deformed_template and sample_points must be 2-D (n, dim) arrays")
+    if deformed_template.shape[1] != sample_points.shape[1]:
+        raise ValueError(
+            f"dimension mismatch: template {deformed_template.shape[1]}D, "
+            f"sample {sample_points.shape[1]}D"
+        )
+    if len(sample_points) == 0:
+        raise ValueError("sample_points is empty")
+    if not (np.all(np.isfinite(deformed_template)) and np.all(np.isfinite(sample_points))):
+        raise ValueError("points contain NaN or infinite coordinates")
+    if not max_distance > 0:
+        raise ValueError(f"max_distance must be positive, got {max_distance}")
+    if sample_faces is not None and len(sample_faces):
+        edges = sample_points[sample_faces] - sample_points[np.roll(sample_faces, 1, axis=1)]
+        longest = float(np.percentile(np.linalg.norm(edges, axis=2), 90))
+        steps = int(np.clip(np.ceil(longest / (max_distance / 4)), 1, 8))
+        if steps > 1:
+            sample_points = densify_surface(sample_points, sample_faces, subdivisions=steps)
+    distance, index = cKDTree(sample_points).query(deformed_template)
+    observed = distance <= max_distance
+    points = np.where(observed[:, None], sample_points[index], deformed_template)
+    return Correspondence(points, observed, distance, index)
+
+
+def grow_null_region(
+    template_points: np.ndarray, observed: np.ndarray, margin: float
+) -> np.ndarray:
+    """Also mark as null the observed template points within ``margin`` of a null point.
+
+    Next to a hole, a deformed template point finds a partner on the hole's rim within the
+    threshold although its true partner was cut away: the rim band is matched, but wrongly.
+    Treating that band as missing keeps those wrong partners out of Omega.
+
+    Parameters
+    ----------
+    template_points : (n, dim) float array
+        The (undeformed) template sampling points, where neighbourhood is measured.
+    observed : (n,) bool array
+    margin : float
+        Width of the band, in the units of ``template_points``; 0 changes nothing.
+
+    Returns
+    -------
+    (n,) bool array
+        The new observed flags.
+    """
+    observed = np.asarray(observed, dtype=bool)
+    if margin <= 0 or observed.all() or not observed.any():
+        return observed.copy()
+    dist = cKDTree(template_points[~observed]).query(template_points[observed])[0]
+    grown = observed.copy()
+    grown[np.flatnonzero(observed)[dist <= margin]] = False
+    return grown
+
+
+def substitute_null_points(
+    points: np.ndarray,
+    observed: np.ndarray,
+    sample_points: np.ndarray,
+    method: str = "bbox",
+) -> np.ndarray:
+    """Replace null points by nearby points on the sample's bounding box or convex hull.
+
+    Sec. 3.2.2: "null points could be substituted with nearby points on the object's convex
+    hull or bounding box for actual calculation" (Fig. 4f).
+
+    Parameters
+    ----------
+    points : (n_template, dim) float array
+        Corresponded points; the rows where ``observed`` is False are replaced.
+    observed : (n_template,) bool array
+    sample_points : (n_sample, dim) float array
+        The sample whose bounding box or hull receives the null points.
+    method : {"bbox", "hull", "template"}
+        "bbox": project onto the nearest face of the axis-aligned bounding box;
+        "hull": project onto the nearest facet plane of the convex hull (clipped into the box);
+        "template": keep the deformed template position.
+
+    Returns
+    -------
+    (n_template, dim) float array
+        A new array; ``points`` is not modified.
+    """
+    if method not in SUBSTITUTIONS:
+        raise ValueError(f"unknown substitution {method!r}; choose one of {SUBSTITUTIONS}")
+    points = np.array(points, dtype=float, copy=True)
+    observed = np.asarray(observed, dtype=bool)
+    if observed.shape != (len(points),):
+        raise ValueError(f"observed must have shape ({len(points)},), got {observed.shape}")
+    null = ~observed
+    if method == "template" or not null.any():
+        return points
+    lo = sample_points.min(axis=0)
+    hi = sample_points.max(axis=0)
+    if method == "bbox":
+        p = np.clip(points[null], lo, hi)
+        gaps = np.concatenate([p - lo, hi - p], axis=1)
+        face = np.argmin(gaps, axis=1)
+        axis = face % points.shape[1]
+        value = np.where(face < points.shape[1], lo[axis], hi[axis])
+        p[np.arange(len(p)), axis] = value
+        points[null] = p
+        return points
+    hull = ConvexHull(sample_points)
+    normals = hull.equations[:, :-1]
+    offsets = hull.equations[:, -1]
+    p = points[null]
+    signed = p @ normals.T + offsets
+    nearest = np.argmin(np.abs(signed), axis=1)
+    projected = p - signed[np.arange(len(p)), nearest, None] * normals[nearest]
+    points[null] = np.clip(projected, lo, hi)
+    return points

@@ -1,0 +1,451 @@
+"""Seeded synthetic damage with known ground truth (Sec. 3.4.1, Figs. 6-7).
+
+The paper verifies its restoration on intact faces from which "a certain facial area" is cut
+down at random; the holes are either filled "using smooth surfaces" (Fig. 6) or the missing part
+"corresponds to a plane on the surface of its bounding box" (Fig. 7). This module makes such
+damage reproducibly, and always returns the truth (which points were damaged) with the result.
+
+Two functions:
+
+``select_region``  a contiguous region of ``round(fraction * n)`` points around a random centre
+                   (3D / unordered points), or a contiguous arc of an ordered closed 2D contour.
+``damage_shape``   apply one of three damage modes to that region:
+                   ``"cut"`` removes it, ``"smooth"`` refills it with a smooth patch spanning the
+                   hole, ``"plane"`` moves it onto a face of the bounding box of the intact part.
+
+All randomness comes from the ``rng`` argument (a ``numpy.random.Generator``); the same seed gives
+the same damage. Input arrays are never modified.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+import scipy.sparse.linalg as spla
+from scipy.spatial import cKDTree
+
+__all__ = ["Damage", "select_region", "damage_shape", "MODES"]
+
+MODES = ("cut", "smooth", "plane")
+
+#: Neighbours per point of the k-NN graph used for point clouds without faces.
+KNN_NEIGHBOURS = 8
+
+
+@dataclass(frozen=True)
+class Damage:
+    """A damaged copy of a shape and its ground truth.
+
+    Attributes
+    ----------
+    points : (n_kept, dim) float array
+        The damaged points. For ``"cut"`` only the points outside the region remain
+        (``n_kept = n_original - region.sum()``); for ``"smooth"`` and ``"plane"`` every point is
+        kept (``n_kept = n_original``) and the region's points have been moved.
+    faces : (n_faces, 3) int64 array or None
+        Triangles indexing ``points`` (re-indexed after a cut), or None when none were given.
+    region : (n_original,) bool array
+        True for the damaged points of the original shape (the known truth).
+    kept : (n_kept,) int64 array
+        ``points[k]`` comes from original point ``kept[k]``; ``arange(n_original)`` unless cut.
+    mode : str
+        The damage mode, one of ``MODES``.
+    plane : tuple (axis, side) or None
+        For ``"plane"``: the bounding-box face used, ``axis`` in ``0..dim-1`` and ``side`` in
+        ``{"min", "max"}``; None for the other modes.
+    """
+
+    points: np.ndarray
+    faces: np.ndarray | None
+    region: np.ndarray
+    kept: np.ndarray
+    mode: str = ""
+    plane: tuple[int, str] | None = None
+
+
+# --------------------------------------------------------------------------------------------
+# validation helpers
+
+
+def _check_points(points) -> np.ndarray:
+    arr = np.asarray(points)
+    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
+        raise ValueError(f"points must be an (n_points, 2 or 3) array, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
+        raise ValueError(f"points must be real numbers, got dtype {arr.dtype}")
+    arr = arr.astype(np.float64, copy=True)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("points contain NaN or infinite coordinates")
+    return arr
+
+
+def _check_faces(faces, n_points: int, dim: int) -> np.ndarray | None:
+    if faces is None:
+        return None
+    if dim != 3:
+        raise ValueError(f"faces are only supported for 3D points, got {dim}D points")
+    arr = np.asarray(faces)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"faces must be an (n_faces, 3) array of triangles, got {arr.shape}")
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"faces must be integer vertex indices, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64, copy=True)
+    if arr.size and (arr.min() < 0 or arr.max() >= n_points):
+        raise ValueError(
+            f"faces index vertices outside 0..{n_points - 1} (min {arr.min()}, max {arr.max()})"
+        )
+    return arr
+
+
+def _check_rng(rng) -> np.random.Generator:
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(
+            "rng must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed)), "
+            f"got {type(rng).__name__}"
+        )
+    return rng
+
+
+def _region_size(n: int, dim: int, fraction) -> int:
+    try:
+        fraction = float(fraction)
+    except (TypeError, ValueError):
+        raise ValueError(f"fraction must be a number in (0, 1), got {fraction!r}") from None
+    if not (0.0 < fraction < 1.0):
+        raise ValueError(f"fraction must lie strictly between 0 and 1, got {fraction}")
+    size = int(round(fraction * n))
+    if size < 1:
+        raise ValueError(
+            f"fraction {fraction} of {n} points selects no point; use a larger fraction"
+        )
+    if n - size < dim + 1:
+        raise ValueError(
+            f"fraction {fraction} of {n} points leaves {n - size} intact points; at least "
+            f"dim + 1 = {dim + 1} must remain"
+        )
+    return size
+
+
+# --------------------------------------------------------------------------------------------
+# graphs
+
+
+def _mesh_graph(points: np.ndarray, faces: np.ndarray, *, weighted: bool) -> sp.csr_matrix:
+    """Symmetric vertex adjacency of a triangle mesh (edge lengths or ones)."""
+    n = len(points)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = np.sort(e, axis=1)
+    e = e[e[:, 0] != e[:, 1]]
+    e = np.unique(e, axis=0)
+    if weighted:
+        w = np.linalg.norm(points[e[:, 0]] - points[e[:, 1]], axis=1)
+        # zero-length edges would vanish from the sparse graph; keep them tiny but positive
+        w = np.maximum(w, 1e-12 * max(float(np.ptp(points, axis=0).max()), 1.0))
+    else:
+        w = np.ones(len(e))
+    g = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n))
+    return (g + g.T).tocsr()
+
+
+def _knn_graph(points: np.ndarray, k: int = KNN_NEIGHBOURS) -> sp.csr_matrix:
+    """Symmetrised k-nearest-neighbour graph with unit weights."""
+    n = len(points)
+    k = min(k, n - 1)
+    _, idx = cKDTree(points).query(points, k=k + 1)
+    rows = np.repeat(np.arange(n), k)
+    cols = idx[:, 1:].reshape(-1)
+    g = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    g = g.maximum(g.T)
+    g.data[:] = 1.0
+    return g
+
+
+# --------------------------------------------------------------------------------------------
+# region selection
+
+
+def select_region(points, fraction, rng, *, ordered=False, faces=None) -> np.ndarray:
+    """Choose a random contiguous region of a shape.
+
+    Parameters
+    ----------
+    points : (n_points, dim) float array
+        The shape, ``dim`` 2 or 3.
+    fraction : float
+        Share of the points to select, ``0 < fraction < 1``; the region has
+        ``round(fraction * n_points)`` points and at least ``dim + 1`` points must stay outside.
+    rng : numpy.random.Generator
+        Source of the random centre.
+    ordered : bool, optional
+        True if ``points`` is an ordered closed 2D contour: the region is then a contiguous arc
+        of consecutive points (with wrap-around) starting at a random point.
+    faces : (n_faces, 3) int array, optional
+        Triangles of a 3D mesh. When given, "nearest" means the shortest path along the mesh
+        edges (Dijkstra on edge lengths), so the region is always connected on the mesh graph.
+        Without faces it is the Euclidean distance to the centre.
+
+    Returns
+    -------
+    region : (n_points,) bool array
+        True for the selected points.
+
+    Raises
+    ------
+    ValueError
+        If the points, fraction, rng or faces are invalid, if ``ordered`` is used with 3D points
+        or faces, or if no mesh component is large enough to hold the region.
+
+    Notes
+    -----
+    Unordered: a centre point is drawn uniformly and the ``round(fraction * n)`` points nearest
+    to it (ties broken by index) form the region, "cutting down a certain area randomly"
+    (Sec. 3.4.1). With faces the region is a prefix of the Dijkstra order from the centre, hence
+    connected: every selected vertex's shortest-path predecessor is nearer and also selected.
+    The centre is drawn among vertices whose connected component has more vertices than the
+    region, so that the hole always has a fixed boundary.
+    """
+    pts = _check_points(points)
+    n, dim = pts.shape
+    rng = _check_rng(rng)
+    tri = _check_faces(faces, n, dim)
+    size = _region_size(n, dim, fraction)
+    region = np.zeros(n, dtype=bool)
+    if ordered:
+        if dim != 2:
+            raise ValueError(f"ordered=True is for closed 2D contours, got {dim}D points")
+        if tri is not None:
+            raise ValueError("ordered=True (closed 2D contour) cannot be combined with faces")
+        start = int(rng.integers(n))
+        region[(start + np.arange(size)) % n] = True
+        return region
+    if tri is None:
+        centre = int(rng.integers(n))
+        d = np.linalg.norm(pts - pts[centre], axis=1)
+    else:
+        graph = _mesh_graph(pts, tri, weighted=True)
+        _, labels = csgraph.connected_components(graph, directed=False)
+        counts = np.bincount(labels)
+        candidates = np.flatnonzero(counts[labels] > size)
+        if candidates.size == 0:
+            raise ValueError(
+                f"no connected mesh component has more than {size} vertices; the region "
+                f"(fraction {fraction} of {n}) would not be bounded by intact vertices"
+            )
+        centre = int(candidates[rng.integers(candidates.size)])
+        d = csgraph.dijkstra(graph, directed=False, indices=centre)
+    order = np.lexsort((np.arange(n), d))
+    region[order[:size]] = True
+    return region
+
+
+# --------------------------------------------------------------------------------------------
+# damage modes
+
+
+def _cut(points, faces, region):
+    kept = np.flatnonzero(~region).astype(np.int64)
+    new_points = points[kept]
+    new_faces = None
+    if faces is not None:
+        keep_face = ~np.any(region[faces], axis=1)
+        remap = np.full(len(points), -1, dtype=np.int64)
+        remap[kept] = np.arange(len(kept))
+        new_faces = remap[faces[keep_face]]
+    return new_points, new_faces, kept
+
+
+def _harmonic_fill(points: np.ndarray, graph: sp.csr_matrix, region: np.ndarray) -> np.ndarray:
+    """Solve the graph Laplace equation on the region with all other points fixed."""
+    graph = graph.tocsr().copy()
+    graph.data[:] = 1.0
+    inside = np.flatnonzero(region)
+    outside = np.flatnonzero(~region)
+    # every connected piece of the region must touch a fixed point, or the system is singular
+    sub = graph[inside][:, inside]
+    n_comp, labels = csgraph.connected_components(sub, directed=False)
+    touches = np.asarray(graph[inside][:, outside].sum(axis=1)).ravel() > 0
+    touched = np.zeros(n_comp, dtype=bool)
+    np.logical_or.at(touched, labels, touches)
+    if not np.all(touched):
+        raise ValueError(
+            f"{int((~touched).sum())} part(s) of the region have no intact neighbour on the "
+            "graph; the smooth patch is undefined (the mesh/point cloud is disconnected there)"
+        )
+    degree = np.asarray(graph.sum(axis=1)).ravel()
+    lap = (sp.diags(degree) - graph).tocsr()
+    l_ii = lap[inside][:, inside].tocsc()
+    l_ib = lap[inside][:, outside]
+    rhs = -(l_ib @ points[outside])
+    filled = points.copy()
+    filled[inside] = spla.spsolve(l_ii, rhs).reshape(len(inside), -1)
+    return filled
+
+
+def _hermite_fill(points: np.ndarray, region: np.ndarray) -> np.ndarray:
+    """Replace the arc of a closed contour by a cubic Hermite curve between its ends."""
+    n = len(points)
+    inside = np.flatnonzero(region)
+    # the arc's first index: the region point whose predecessor is not in the region
+    start = int(inside[~region[(inside - 1) % n]][0])
+    size = len(inside)
+    a, b = (start - 1) % n, (start + size) % n
+    p0, p1 = points[a], points[b]
+    chord = float(np.linalg.norm(p1 - p0))
+
+    def unit(v):
+        norm = np.linalg.norm(v)
+        return v / norm if norm > 0 else (p1 - p0) / max(chord, 1e-300)
+
+    # neighbouring tangents taken on the intact side of each arc end
+    t0 = unit(points[a] - points[(a - 1) % n]) * chord
+    t1 = unit(points[(b + 1) % n] - points[b]) * chord
+    t = (np.arange(1, size + 1) / (size + 1))[:, None]
+    h00 = 2 * t**3 - 3 * t**2 + 1
+    h10 = t**3 - 2 * t**2 + t
+    h01 = -2 * t**3 + 3 * t**2
+    h11 = t**3 - t**2
+    filled = points.copy()
+    filled[(start + np.arange(size)) % n] = h00 * p0 + h10 * t0 + h01 * p1 + h11 * t1
+    return filled
+
+
+def _plane_fill(points: np.ndarray, region: np.ndarray, plane=None):
+    """Move the region onto one face of the bounding box of the intact points."""
+    intact = points[~region]
+    lo, hi = intact.min(axis=0), intact.max(axis=0)
+    if plane is None:
+        mid = 0.5 * (lo + hi)
+        half = np.maximum(0.5 * (hi - lo), 1e-300)
+        offset = (points[region].mean(axis=0) - mid) / half
+        axis = int(np.argmax(np.abs(offset)))
+        side = "max" if offset[axis] >= 0 else "min"
+    else:
+        axis, side = plane
+    moved = points.copy()
+    block = np.clip(points[region], lo, hi)
+    block[:, axis] = hi[axis] if side == "max" else lo[axis]
+    moved[region] = block
+    return moved, (axis, side)
+
+
+def _check_plane(plane, dim: int):
+    if plane is None:
+        return None
+    try:
+        axis, side = plane
+    except (TypeError, ValueError):
+        raise ValueError(f"plane must be (axis, 'min' | 'max'), got {plane!r}") from None
+    if not isinstance(axis, (int, np.integer)) or not (0 <= int(axis) < dim):
+        raise ValueError(f"plane axis must be an integer in 0..{dim - 1}, got {axis!r}")
+    if side not in ("min", "max"):
+        raise ValueError(f"plane side must be 'min' or 'max', got {side!r}")
+    return int(axis), side
+
+
+def damage_shape(
+    points, faces=None, *, fraction, mode, rng, ordered=False, region=None, plane=None
+) -> Damage:
+    """Damage a shape in a random contiguous region, keeping the truth.
+
+    Parameters
+    ----------
+    points : (n_points, dim) float array
+        The intact shape, ``dim`` 2 or 3. Never modified.
+    faces : (n_faces, 3) int array, optional
+        Triangles of a 3D mesh. Used for a connected (geodesic) region, for the smooth patch,
+        and re-indexed after a cut. Never modified.
+    fraction : float
+        Share of the points to damage, ``0 < fraction < 1`` (see `select_region`).
+    mode : {"cut", "smooth", "plane"}
+        ``"cut"``: the region is removed. For a mesh, the region's vertices and every face
+        touching one are dropped and the faces re-indexed; for an ordered contour the arc is
+        dropped, so the closed polygon closes across the chord between the arc ends.
+        ``"smooth"``: every point is kept, the region's points are moved onto a smooth patch
+        spanning the hole (Fig. 6, "holes are filled using smooth surfaces"): harmonic (graph
+        Laplace) interpolation with the hole boundary fixed, on the mesh edge graph when faces
+        are given, else on a symmetric k-NN graph (k = `KNN_NEIGHBOURS`); for an ordered 2D
+        contour a cubic Hermite curve between the arc ends whose end tangents are the
+        neighbouring intact edge directions scaled by the chord length.
+        ``"plane"``: every point is kept, the region's points are moved onto one face of the
+        axis-aligned bounding box of the intact points (Fig. 7, "the missing part ... corresponds
+        to a plane on the surface of its bounding box"); see Notes for the rule.
+    rng : numpy.random.Generator
+        Source of randomness (the region's centre or start).
+    ordered : bool, optional
+        True if ``points`` is an ordered closed 2D contour (region = an arc).
+    region : (n_points,) bool array, optional
+        Use this region instead of drawing one (then ``rng`` is not used; ``fraction`` is still
+        validated). Must leave at least ``dim + 1`` points.
+    plane : tuple (axis, side), optional
+        For ``mode="plane"``: force the bounding-box face, e.g. ``(2, "min")`` for the back of a
+        face looking along +z. Default: the rule in Notes.
+
+    Returns
+    -------
+    Damage
+        Damaged points/faces, the region (truth) and the kept indices.
+
+    Raises
+    ------
+    ValueError
+        On invalid inputs (see `select_region`), an unknown mode, or a smooth patch that is
+        undefined because part of the region has no intact neighbour on the graph.
+
+    Notes
+    -----
+    Plane rule: let ``lo, hi`` be the bounding box of the intact points (outside the region) and
+    ``c`` the region's centroid. For each axis ``a`` the normalised offset
+    ``o_a = (c_a - (lo_a + hi_a) / 2) / ((hi_a - lo_a) / 2)`` says how far out the region lies
+    along ``a``; the axis with the largest ``|o_a|`` is used, on side ``"max"`` if
+    ``o_a >= 0`` else ``"min"``. Each region point's coordinate ``a`` is set to that face
+    (``hi_a`` or ``lo_a``) and its other coordinates are clipped into ``[lo, hi]``, so all
+    region points lie on that face of the box.
+
+    Harmonic fill: with the uniform graph Laplacian ``L = Deg - W``, the region's coordinates
+    ``X_r`` solve ``L_rr X_r = -L_rb X_b`` (scipy.sparse), i.e. each filled point is the mean
+    of its graph neighbours. A hole in a flat surface is refilled exactly in its plane.
+    """
+    pts = _check_points(points)
+    n, dim = pts.shape
+    tri = _check_faces(faces, n, dim)
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    plane = _check_plane(plane, dim)
+    if plane is not None and mode != "plane":
+        raise ValueError(f"plane is only used with mode='plane', got mode={mode!r}")
+    if region is None:
+        reg = select_region(pts, fraction, rng, ordered=ordered, faces=tri)
+    else:
+        _region_size(n, dim, fraction)  # validates fraction; the given region sets the size
+        reg = np.asarray(region)
+        if reg.shape != (n,) or reg.dtype != bool:
+            raise ValueError(f"region must be an ({n},) bool array, got {reg.shape} {reg.dtype}")
+        reg = reg.copy()
+        if not reg.any():
+            raise ValueError("region selects no point")
+        if n - int(reg.sum()) < dim + 1:
+            raise ValueError(f"region leaves fewer than dim + 1 = {dim + 1} intact points")
+        if ordered and dim != 2:
+            raise ValueError(f"ordered=True is for closed 2D contours, got {dim}D points")
+    if mode == "cut":
+        new_points, new_faces, kept = _cut(pts, tri, reg)
+        return Damage(new_points, new_faces, reg, kept, mode)
+    kept = np.arange(n, dtype=np.int64)
+    if mode == "smooth":
+        if ordered:
+            inside = np.flatnonzero(reg)
+            n_starts = int(np.count_nonzero(~reg[(inside - 1) % n]))
+            if n_starts != 1:
+                raise ValueError(
+                    f"region must be one contiguous arc of the contour, got {n_starts}"
+                )
+            filled = _hermite_fill(pts, reg)
+        else:
+            graph = _knn_graph(pts) if tri is None else _mesh_graph(pts, tri, weighted=False)
+            filled = _harmonic_fill(pts, graph, reg)
+        return Damage(filled, tri, reg, kept, mode)
+    moved, used = _plane_fill(pts, reg, plane)
+    return Damage(moved, tri, reg, kept, mode, used)

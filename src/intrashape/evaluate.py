@@ -1,0 +1,101 @@
+"""Errors of restored shapes against known truth (Sec. 3.4.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivisions: int = 4):
+    """Dense points on a mesh surface (or along a closed contour) for distance queries.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    faces : (n_faces, 3) int array or None
+        With triangles, each is covered by a regular barycentric grid of ``subdivisions``
+        steps per edge; a 2D shape (no faces) is treated as a closed polyline and each segment
+        is split into ``subdivisions`` steps; a point cloud is returned as is.
+    subdivisions : int
+
+    Returns
+    -------
+    (n_dense, dim) float array
+    """
+    points = np.asarray(points, dtype=float)
+    s = subdivisions
+    if faces is not None and len(faces):
+        ij = np.array([(i, j) for i in range(s + 1) for j in range(s + 1 - i)], dtype=float) / s
+        bary = np.column_stack([1 - ij.sum(axis=1), ij])
+        tri = points[faces]
+        return np.einsum("bk,fkd->fbd", bary, tri).reshape(-1, points.shape[1])
+    if points.shape[1] == 2:
+        nxt = np.roll(points, -1, axis=0)
+        t = np.arange(s)[:, None, None] / s
+        return ((1 - t) * points + t * nxt).reshape(-1, 2)
+    return points
+
+
+def distance_to_shape(
+    points: np.ndarray, reference: np.ndarray, reference_faces: np.ndarray | None = None
+) -> np.ndarray:
+    """Distance from each point to the reference surface (mesh), contour or point cloud.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    reference : (n_ref, dim) float array
+    reference_faces : (n_faces, 3) int array or None
+
+    Returns
+    -------
+    (n,) float array
+        Approximated on a dense sampling of the reference (:func:`densify_surface`); the
+        discretisation error is below an eighth of the longest edge.
+    """
+    dense = densify_surface(reference, reference_faces)
+    return cKDTree(dense).query(np.asarray(points, dtype=float))[0]
+
+
+def restoration_error(
+    arrays: dict, truth_points: np.ndarray, truth_faces: np.ndarray | None = None
+) -> dict[str, float]:
+    """Mean distances to the undamaged original before and after restoration.
+
+    Parameters
+    ----------
+    arrays : dict
+        A sample's exported arrays (input coordinates): ``points`` (exported shape),
+        ``restored`` (the column of A), ``measured`` (the column of D, null points substituted)
+        and ``observed`` (per-point flags).
+    truth_points : (n, dim) float array
+        The undamaged original, in the same input coordinates.
+    truth_faces : (n_faces, 3) int array or None
+
+    Returns
+    -------
+    dict
+        ``missing_fraction``; ``before_all`` / ``after_all``: mean distance of the measured and of
+        the exported points to the original's surface over all template points;
+        ``before_missing`` / ``after_missing``: the same over the null points only;
+        ``restored_all``: the unmerged restoration. All in input units.
+    """
+    dense = densify_surface(truth_points, truth_faces)
+    tree = cKDTree(dense)
+    observed = np.asarray(arrays["observed"], dtype=bool)
+    missing = ~observed
+
+    def mean(points, where=None):
+        d = tree.query(np.asarray(points, dtype=float))[0]
+        if where is not None:
+            d = d[where]
+        return float(d.mean()) if len(d) else float("nan")
+
+    return {
+        "missing_fraction": float(missing.mean()),
+        "before_all": mean(arrays["measured"]),
+        "after_all": mean(arrays["points"]),
+        "restored_all": mean(arrays["restored"]),
+        "before_missing": mean(arrays["measured"], missing),
+        "after_missing": mean(arrays["points"], missing),
+    }

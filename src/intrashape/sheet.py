@@ -1,0 +1,203 @@
+"""The sample sheet: reading, validation and the file each sample enters the group with.
+
+All checks run when the workflow builds its DAG, so a bad sheet fails before any job runs, with
+a message naming the sheet, the sample and the problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from intrashape.io import count_points
+from intrashape.template import choose_template
+
+#: Extensions by dimension, and the format a damaged copy is written in.
+EXTENSIONS_2D = {
+    ".png": "png",
+    ".gif": "png",
+    ".bmp": "png",
+    ".tif": "png",
+    ".tiff": "png",
+    ".csv": "csv",
+}
+EXTENSIONS_3D = {".ply": "ply", ".obj": "ply", ".stl": "ply", ".off": "ply", ".xyz": "ply"}
+COLUMNS = ("sample", "path", "group", "x", "y", "label", "scale")
+MIN_SAMPLES = 4
+
+
+class SheetError(ValueError):
+    """A problem with the sample sheet; the message names the sheet and the sample."""
+
+
+@dataclass
+class SampleSheet:
+    """Validated sample sheet.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per sample, ``path`` made absolute.
+    dim : int
+        2 or 3, from the file extensions.
+    damaged : list of str
+        Samples replaced in the group by a synthetic damaged copy.
+    template : str
+        Template sample id (``auto`` resolved).
+    """
+
+    table: pd.DataFrame
+    dim: int
+    damaged: list[str] = field(default_factory=list)
+    template: str = ""
+
+    @property
+    def ids(self) -> list[str]:
+        """Sample ids in sheet order."""
+        return self.table["sample"].tolist()
+
+    @classmethod
+    def from_tsv(cls, path, *, schema=None, damaged=(), template="auto") -> SampleSheet:
+        """Read and validate a sample sheet.
+
+        Parameters
+        ----------
+        path : str or Path
+            TSV with columns ``sample``, ``path`` and optionally ``group``, ``x``, ``y``,
+            ``label``, ``scale``.
+        schema : str, optional
+            JSON schema of one row, checked with jsonschema.
+        damaged : sequence of str
+            Samples to replace by damaged copies.
+        template : str
+            ``auto`` or a sample id.
+
+        Returns
+        -------
+        SampleSheet
+
+        Raises
+        ------
+        SheetError
+            For a missing or unreadable sheet, unknown columns, invalid or duplicate ids,
+            missing files, unknown formats, mixed 2D and 3D, fewer than 4 samples, or a
+            template or damaged sample that is not in the sheet.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise SheetError(f"sample sheet {path}: file not found")
+        try:
+            table = pd.read_csv(
+                path,
+                sep="\t",
+                dtype={"sample": str, "path": str, "group": str, "label": str},
+                comment="#",
+            )
+        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as err:
+            raise SheetError(f"sample sheet {path}: unreadable TSV ({err})") from None
+        unknown = [c for c in table.columns if c not in COLUMNS]
+        if unknown:
+            raise SheetError(
+                f"sample sheet {path}: unknown column(s) {unknown}; allowed: {list(COLUMNS)}"
+            )
+        for required in ("sample", "path"):
+            if required not in table.columns:
+                raise SheetError(f"sample sheet {path}: missing column {required!r}")
+        if schema is not None:
+            import jsonschema
+            import yaml
+
+            with open(schema) as handle:
+                row_schema = yaml.safe_load(handle)
+            for record in table.to_dict("records"):
+                clean = {k: v for k, v in record.items() if not pd.isnull(v)}
+                try:
+                    jsonschema.validate(clean, row_schema)
+                except jsonschema.ValidationError as err:
+                    raise SheetError(
+                        f"sample sheet {path}: sample {clean.get('sample')!r}: {err.message}"
+                    ) from None
+        duplicated = table["sample"][table["sample"].duplicated()].unique().tolist()
+        if duplicated:
+            raise SheetError(f"sample sheet {path}: duplicate sample id(s) {duplicated}")
+        if len(table) < MIN_SAMPLES:
+            raise SheetError(
+                f"sample sheet {path}: {len(table)} sample(s); the method restores "
+                f"a group from its low-rank structure and needs at least "
+                f"{MIN_SAMPLES}"
+            )
+        base = path.resolve().parent
+        absolute, dims = [], set()
+        for sample, file in zip(table["sample"], table["path"], strict=True):
+            full = Path(file) if Path(file).is_absolute() else base / file
+            if not full.is_file():
+                raise SheetError(f"sample sheet {path}: sample {sample!r}: file {full} not found")
+            suffix = full.suffix.lower()
+            if suffix in EXTENSIONS_2D:
+                dims.add(2)
+            elif suffix in EXTENSIONS_3D:
+                dims.add(3)
+            else:
+                raise SheetError(
+                    f"sample sheet {path}: sample {sample!r}: file {full}: unknown "
+                    f"format {suffix!r}; use one of "
+                    f"{sorted({**EXTENSIONS_2D, **EXTENSIONS_3D})}"
+                )
+            absolute.append(str(full))
+        if len(dims) > 1:
+            raise SheetError(
+                f"sample sheet {path}: mixes 2D and 3D shapes; one sheet is one "
+                f"group of one dimension"
+            )
+        table = table.assign(path=absolute)
+        ids = table["sample"].tolist()
+        missing = [s for s in damaged if s not in ids]
+        if missing:
+            raise SheetError(f"config damage.samples: {missing} not in sample sheet {path}")
+        sheet = cls(table, dims.pop(), list(damaged))
+        if template == "auto":
+            counts = {
+                s: count_points(p) for s, p in zip(ids, absolute, strict=True) if s not in damaged
+            }
+            sheet.template = choose_template(counts)
+        elif template not in ids:
+            raise SheetError(f"config template: {template!r} is not a sample of {path}")
+        elif template in damaged:
+            raise SheetError(f"config template: {template!r} is scheduled for damage")
+        else:
+            sheet.template = template
+        return sheet
+
+    def _row(self, sample):
+        return self.table.loc[self.table["sample"] == sample].iloc[0]
+
+    def original_path(self, sample) -> str:
+        """The sample's file as listed in the sheet."""
+        return self._row(sample)["path"]
+
+    def damaged_format(self, sample) -> str:
+        """Extension of the sample's damaged copy: ply (3D), csv (contour) or png (image)."""
+        suffix = Path(self.original_path(sample)).suffix.lower()
+        return {**EXTENSIONS_2D, **EXTENSIONS_3D}[suffix]
+
+    def group_path(self, sample) -> str:
+        """The file the sample enters the group with: its damaged copy or the original."""
+        if sample in self.damaged:
+            return f"results/damaged/{sample}.{self.damaged_format(sample)}"
+        return self.original_path(sample)
+
+    def scale(self, sample) -> float | None:
+        """Manual Eq. (8) scale override, or None."""
+        if "scale" not in self.table.columns:
+            return None
+        value = self._row(sample)["scale"]
+        return None if pd.isnull(value) else float(value)
+
+    def column(self, name) -> np.ndarray:
+        """A column as an array (empty strings for a missing optional column)."""
+        if name not in self.table.columns:
+            return np.array([""] * len(self.table))
+        return self.table[name].fillna("").astype(str).to_numpy()

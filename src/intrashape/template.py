@@ -1,0 +1,246 @@
+"""Template choice, region-of-interest crop and uniform sampling (Sec. 3.2.1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SampledTemplate:
+    """The template's representative point set P_{S_T} at one resolution.
+
+    Attributes
+    ----------
+    points : (n_points, dim) float array
+        Uniformly spread sampling points in normalised template coordinates.
+    faces : (n_faces, 3) int array or None
+        Triangles over ``points`` (3D meshes), so restored shapes can be exported as meshes.
+    """
+
+    points: np.ndarray
+    faces: np.ndarray | None
+
+
+def choose_template(point_counts: dict[str, int], exclude=()) -> str:
+    """The ``auto`` template: the sample with the most points, ties broken by sheet order.
+
+    Parameters
+    ----------
+    point_counts : dict of str to int
+        Number of points (vertices, contour points or foreground pixels) per sample, in sheet
+        order. More points of the same acquisition means more surface: the "relatively
+        complete sample" the paper picks by hand.
+    exclude : iterable of str
+        Samples that may not be the template (e.g. the ones scheduled for synthetic damage).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        If no candidate is left.
+    """
+    exclude = set(exclude)
+    candidates = [
+        (count, -order, sid)
+        for order, (sid, count) in enumerate(point_counts.items())
+        if sid not in exclude
+    ]
+    if not candidates:
+        raise ValueError("no sample is eligible as the template")
+    return max(candidates)[2]
+
+
+def roi_mask(points: np.ndarray, roi: dict | None) -> np.ndarray:
+    """Which points lie in the region of interest.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+        Normalised template coordinates.
+    roi : dict or None
+        ``None`` (everything), ``{"box": {"min": [...], "max": [...]}}`` or
+        ``{"sphere": {"center": [...], "radius": r}}``, in normalised template coordinates.
+
+    Returns
+    -------
+    (n,) bool array
+    """
+    if not roi:
+        return np.ones(len(points), dtype=bool)
+    dim = points.shape[1]
+    if "box" in roi:
+        lo = np.asarray(roi["box"]["min"], dtype=float)
+        hi = np.asarray(roi["box"]["max"], dtype=float)
+        if lo.shape != (dim,) or hi.shape != (dim,):
+            raise ValueError(f"roi box min/max must have {dim} coordinates")
+        return np.all((points >= lo) & (points <= hi), axis=1)
+    if "sphere" in roi:
+        centre = np.asarray(roi["sphere"]["center"], dtype=float)
+        if centre.shape != (dim,):
+            raise ValueError(f"roi sphere center must have {dim} coordinates")
+        return np.linalg.norm(points - centre, axis=1) <= float(roi["sphere"]["radius"])
+    raise ValueError(f"roi must have a 'box' or a 'sphere', got keys {sorted(roi)}")
+
+
+def crop_mesh(points, faces, keep):
+    """Keep the vertices in ``keep`` and the triangles whose three vertices are all kept.
+
+    Returns
+    -------
+    points : (n_kept, dim) float array
+    faces : (n_faces_kept, 3) int array, re-indexed
+    """
+    keep = np.asarray(keep, dtype=bool)
+    new_index = np.full(len(points), -1)
+    new_index[keep] = np.arange(keep.sum())
+    if faces is None:
+        return points[keep], None
+    kept_faces = faces[keep[faces].all(axis=1)]
+    return points[keep], new_index[kept_faces]
+
+
+def resample_contour(points: np.ndarray, n_points: int) -> np.ndarray:
+    """Resample a closed ordered 2D contour at ``n_points`` points evenly spaced in arc length.
+
+    Parameters
+    ----------
+    points : (n, 2) float array
+        Ordered closed contour (the first point is not repeated at the end).
+    n_points : int
+
+    Returns
+    -------
+    (n_points, 2) float array, starting at ``points[0]``.
+    """
+    closed = np.vstack([points, points[:1]])
+    seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    if arc[-1] <= 0:
+        raise ValueError("contour has zero length")
+    targets = np.linspace(0.0, arc[-1], n_points, endpoint=False)
+    return np.column_stack([np.interp(targets, arc, closed[:, k]) for k in range(2)])
+
+
+def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> SampledTemplate:
+    """Isotropic remeshing of a triangle mesh to about ``n_points`` evenly spread vertices.
+
+    Uses pymeshlab's explicit isotropic remeshing with the target edge length that a mesh of
+    equilateral triangles of the same area and ``n_points`` vertices would have, corrected once
+    by the count of the first pass. The result has ``n_points`` vertices to within a few
+    percent (boundaries make the count inexact); every vertex lies on the input surface.
+
+    Parameters
+    ----------
+    points : (n, 3) float array
+    faces : (n_faces, 3) int array
+    n_points : int
+
+    Returns
+    -------
+    SampledTemplate
+    """
+    import pymeshlab
+
+    def area(p, f):
+        return (
+            0.5
+            * np.linalg.norm(
+                np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1
+            ).sum()
+        )
+
+    edge = np.sqrt(2.0 * area(points, faces) / (np.sqrt(3.0) * n_points))
+    best = None
+    for _ in range(3):
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+        ms.meshing_isotropic_explicit_remeshing(iterations=6, targetlen=pymeshlab.PureValue(edge))
+        ms.meshing_remove_unreferenced_vertices()
+        mesh = ms.current_mesh()
+        count = mesh.vertex_number()
+        if best is None or abs(count - n_points) < abs(best.vertex_number() - n_points):
+            best = mesh
+        edge *= np.sqrt(count / n_points)
+    mesh = best
+    return SampledTemplate(mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64))
+
+
+def farthest_point_sample(points: np.ndarray, n_points: int, seed: int = 0) -> np.ndarray:
+    """Indices of ``n_points`` points spread uniformly by farthest-point sampling.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    n_points : int
+    seed : int
+        Chooses the first point.
+
+    Returns
+    -------
+    (n_points,) int array
+    """
+    n_points = min(n_points, len(points))
+    rng = np.random.default_rng(seed)
+    chosen = np.empty(n_points, dtype=np.int64)
+    chosen[0] = rng.integers(len(points))
+    dist = np.linalg.norm(points - points[chosen[0]], axis=1)
+    for k in range(1, n_points):
+        chosen[k] = int(np.argmax(dist))
+        np.minimum(dist, np.linalg.norm(points - points[chosen[k]], axis=1), out=dist)
+    return chosen
+
+
+def sample_template(
+    points: np.ndarray,
+    faces: np.ndarray | None,
+    n_points: int,
+    *,
+    roi: dict | None = None,
+    seed: int = 0,
+) -> SampledTemplate:
+    """Crop the template to its region of interest and sample it uniformly (Sec. 3.2.1).
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+        Normalised template: a closed ordered contour (2D), mesh vertices or a point cloud (3D).
+    faces : (n_faces, 3) int array or None
+        Triangles for a 3D mesh; None for contours and point clouds.
+    n_points : int
+        Target number of sampling points (exact for contours and point clouds, to within a few
+        percent for meshes).
+    roi : dict, optional
+        Region of interest, see :func:`roi_mask`.
+    seed : int
+        Seed of farthest-point sampling (point clouds).
+
+    Returns
+    -------
+    SampledTemplate
+
+    Raises
+    ------
+    ValueError
+        If the region of interest leaves too few points.
+    """
+    points = np.asarray(points, dtype=float)
+    if n_points < points.shape[1] + 1:
+        raise ValueError(f"resolution must be at least {points.shape[1] + 1}, got {n_points}")
+    if points.shape[1] == 2:
+        sampled = resample_contour(points, n_points)
+        keep = roi_mask(sampled, roi)
+        if keep.sum() < 3:
+            raise ValueError("the region of interest keeps fewer than 3 contour points")
+        return SampledTemplate(sampled[keep], None)
+    keep = roi_mask(points, roi)
+    points, faces = crop_mesh(points, faces, keep)
+    if len(points) < 4:
+        raise ValueError("the region of interest keeps fewer than 4 template points")
+    if faces is not None and len(faces):
+        return remesh_uniform(points, faces, n_points)
+    return SampledTemplate(points[farthest_point_sample(points, n_points, seed)], None)

@@ -1,0 +1,112 @@
+"""Tests of intrashape.geodesic: Dijkstra geodesics match analytic distances."""
+
+import numpy as np
+import pytest
+
+from intrashape.geodesic import (
+    SurfaceDistance,
+    check_faces,
+    contour_arclength,
+    contour_distances,
+    geodesic_distances,
+    mesh_graph,
+)
+
+
+def cylinder(radius=1.0, height=3.0, n_theta=72, n_z=60):
+    """Open cylinder triangulated by hand; returns vertices, faces, theta, z."""
+    theta = np.linspace(0, 2 * np.pi, n_theta, endpoint=False)
+    z = np.linspace(0, height, n_z)
+    tt, zz = np.meshgrid(theta, z, indexing="ij")
+    tt, zz = tt.ravel(), zz.ravel()
+    v = np.c_[radius * np.cos(tt), radius * np.sin(tt), zz]
+    idx = np.arange(n_theta * n_z).reshape(n_theta, n_z)
+    faces = []
+    for i in range(n_theta):
+        j = (i + 1) % n_theta
+        for k in range(n_z - 1):
+            a, b, c, d = idx[i, k], idx[j, k], idx[j, k + 1], idx[i, k + 1]
+            faces += [[a, b, c], [a, c, d]]
+    return v, np.array(faces), tt, zz
+
+
+def analytic(theta, z, t0, z0, radius=1.0):
+    dt = np.abs(theta - t0)
+    dt = np.minimum(dt, 2 * np.pi - dt)
+    return np.hypot(radius * dt, z - z0)  # helix length on the unrolled cylinder
+
+
+@pytest.mark.parametrize(("rings", "bound"), [(3, 0.06), (2, 0.16)])
+def test_cylinder_geodesics_match_helix_lengths(rings, bound):
+    v, f, tt, zz = cylinder()
+    src = 30  # theta = 0, z = 30 * dz (mid height)
+    d = geodesic_distances(v, f, [src], rings=rings)[0]
+    truth = analytic(tt, zz, tt[src], zz[src])
+    far = truth > 0.5
+    rel = np.abs(d[far] - truth[far]) / truth[far]
+    assert np.all(d[far] >= truth[far] * 0.995)  # only chords of the curved surface are shorter
+    assert np.percentile(rel, 95) < bound, np.percentile(rel, 95)
+    if rings == 3:
+        assert np.median(rel) < 0.01, np.median(rel)  # measured 0.3 %, 95th pct 4.8 %
+    # around the cylinder: half the circumference, much longer than the chord (2)
+    opposite = np.argmin(np.abs(tt - np.pi) + np.abs(zz - zz[src]))
+    assert d[opposite] == pytest.approx(np.pi, rel=0.03)
+
+
+def test_plain_edge_graph_shows_metrication_error():
+    v, f, tt, zz = cylinder()
+    d = geodesic_distances(v, f, [30], rings=1)[0]
+    truth = analytic(tt, zz, tt[30], zz[30])
+    far = truth > 0.5
+    rel = (d[far] - truth[far]) / truth[far]
+    assert np.percentile(rel, 95) > 0.3  # why rings=3 is the default
+
+
+def test_mesh_graph_is_symmetric_with_edge_lengths():
+    v, f, _, _ = cylinder(n_theta=12, n_z=4)
+    g = mesh_graph(v, f)
+    assert (abs(g - g.T)).max() == 0
+    i, j = g.nonzero()
+    np.testing.assert_allclose(g[i, j].A1, np.linalg.norm(v[i] - v[j], axis=1))
+
+
+def test_surface_distance_on_mesh_uses_nearest_vertex_and_chord_floor():
+    v, f, tt, zz = cylinder()
+    control = v[[30, 30 + 60 * 18]]  # theta 0 and theta pi/2
+    sd = SurfaceDistance.from_mesh(v, f, control)
+    q = v[[30, 60 * 36 + 30]] * np.array([1.001, 1.001, 1.0])  # slightly off the surface
+    d = sd(q)
+    assert d.shape == (2, 2)
+    assert d[0, 0] < 0.01
+    assert d[1, 0] == pytest.approx(np.pi, rel=0.03)
+    assert d[1, 1] == pytest.approx(np.pi / 2, rel=0.03)
+
+
+def test_contour_arclength_on_circle():
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    c = np.c_[np.cos(t), np.sin(t)]
+    s, length = contour_arclength(c)
+    assert length == pytest.approx(2 * np.pi, rel=1e-3)
+    d = contour_distances(c, c[[0, 100]], c[[200, 50]])
+    np.testing.assert_allclose(d, [[np.pi, np.pi / 4], [np.pi / 2, np.pi / 4]], rtol=2e-3)
+    # arc length, not chord: the opposite point is pi away, not 2
+    sd = SurfaceDistance.from_contour(c, c[[0]])
+    assert sd(c[[200]])[0, 0] == pytest.approx(np.pi, rel=2e-3)
+
+
+def test_bad_inputs():
+    v, f, _, _ = cylinder(n_theta=8, n_z=3)
+    with pytest.raises(ValueError, match="out of range"):
+        check_faces(np.array([[0, 1, len(v)]]), len(v))
+    with pytest.raises(ValueError, match=r"\(n_faces, 3\)"):
+        check_faces(np.array([[0, 1]]), len(v))
+    with pytest.raises(ValueError, match="integer"):
+        check_faces(np.array([[0.5, 1, 2]]), len(v))
+    with pytest.raises(ValueError, match="NaN"):
+        geodesic_distances(np.full_like(v, np.nan), f, [0])
+    with pytest.raises(ValueError, match="sources index"):
+        geodesic_distances(v, f, [len(v)])
+    with pytest.raises(ValueError, match="at least 3"):
+        contour_arclength(np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="rings"):
+        mesh_graph(v, f, rings=0)

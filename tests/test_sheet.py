@@ -1,0 +1,69 @@
+import shutil
+
+import pytest
+from conftest import BUTTERFLIES, FACES, ROOT
+
+from intrashape.sheet import SampleSheet, SheetError
+
+SCHEMA = str(ROOT / "schemas" / "samples.schema.yaml")
+
+
+def write_sheet(tmp_path, rows, header="sample\tpath"):
+    path = tmp_path / "samples.tsv"
+    path.write_text("\n".join([header] + ["\t".join(map(str, r)) for r in rows]) + "\n")
+    return path
+
+
+def face_rows(n=4):
+    return [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:n]]
+
+
+def test_valid_sheet_resolves_paths_dim_and_template(tmp_path):
+    shutil.copy(FACES / "f18.ply", tmp_path / "a.ply")
+    rows = [("a", "a.ply")] + face_rows(3)
+    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, rows), schema=SCHEMA, damaged=["a"])
+    assert sheet.dim == 3 and sheet.ids == ["a", "f18", "f26", "f36"]
+    assert sheet.original_path("a") == str(tmp_path / "a.ply")
+    assert sheet.group_path("a") == "results/damaged/a.ply"
+    assert sheet.group_path("f18").endswith("f18.ply")
+    assert sheet.template == "f18"  # all tie on points; the damaged one is not eligible
+
+
+@pytest.mark.parametrize(
+    "rows, header, match",
+    [
+        (
+            [("a", "nowhere.ply")] * 1 + face_rows(3),
+            None,
+            r"sample 'a': file .*nowhere.ply not found",
+        ),
+        (face_rows(3), None, "3 sample\\(s\\).*at least 4"),
+        ([("f18", FACES / "f18.ply")] + face_rows(3), None, r"duplicate sample id\(s\) \['f18'\]"),
+        ([("bad id", FACES / "f18.ply")] + face_rows(3)[1:] + face_rows(4)[3:], None, "bad id"),
+        (
+            [(s, p, "x") for s, p in face_rows(4)],
+            "sample\tpath\tcolour",
+            r"unknown column\(s\) \['colour'\]",
+        ),
+        (face_rows(3) + [("b1", BUTTERFLIES / "butterfly-1.gif")], None, "mixes 2D and 3D"),
+        (
+            face_rows(3) + [("t", ROOT / "pyproject.toml")],
+            None,
+            "sample 't'.*unknown format '.toml'",
+        ),
+    ],
+)
+def test_bad_sheets_fail_with_a_named_problem(tmp_path, rows, header, match):
+    path = write_sheet(tmp_path, rows, header or "sample\tpath")
+    with pytest.raises(SheetError, match=match):
+        SampleSheet.from_tsv(path, schema=SCHEMA)
+
+
+def test_unknown_template_and_damage_ids(tmp_path):
+    path = write_sheet(tmp_path, face_rows(4))
+    with pytest.raises(SheetError, match="template: 'zz'"):
+        SampleSheet.from_tsv(path, schema=SCHEMA, template="zz")
+    with pytest.raises(SheetError, match=r"damage.samples: \['zz'\]"):
+        SampleSheet.from_tsv(path, schema=SCHEMA, damaged=["zz"])
+    with pytest.raises(SheetError, match="file not found"):
+        SampleSheet.from_tsv(tmp_path / "none.tsv")

@@ -1,0 +1,159 @@
+"""Workflow tests: Snakemake runs the whole DAG on tiny data in a temporary folder."""
+
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import BUTTERFLIES, FACES, ROOT
+from PIL import Image
+
+from intrashape.io import read_shape
+
+pytestmark = pytest.mark.workflow
+
+
+def snakemake(workdir, *args, check=True):
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--snakefile",
+        str(ROOT / "Snakefile"),
+        "--directory",
+        str(workdir),
+        "--configfile",
+        str(workdir / "config.yaml"),
+        "--cores",
+        "2",
+        *args,
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+    return proc
+
+
+def write_scenario(workdir, rows, config):
+    workdir.mkdir(parents=True, exist_ok=True)
+    sheet = workdir / "samples.tsv"
+    sheet.write_text("sample\tpath\n" + "".join(f"{s}\t{p}\n" for s, p in rows))
+    (workdir / "config.yaml").write_text(f"samples: {sheet}\n{config}")
+    return sheet
+
+
+BUTTERFLY_CONFIG = """
+resolution: {low: 60, high: 160}
+align: {estimate_scale: true}
+match: {max_points: 400, max_iter: 60, beta: 0.5, lam: 0.5}
+cluster: {n_clusters: 1, min_cluster_size: 4}
+damage: {samples: [b3], fraction: 0.12, mode: cut}
+"""
+
+
+@pytest.fixture(scope="module")
+def butterfly_run(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("butterflies")
+    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 8)]
+    write_scenario(workdir, rows, BUTTERFLY_CONFIG)
+    snakemake(workdir)
+    return workdir, rows
+
+
+def test_2d_run_writes_every_output(butterfly_run):
+    workdir, rows = butterfly_run
+    res = workdir / "results"
+    clusters = pd.read_csv(res / "clusters.tsv", sep="\t")
+    assert sorted(clusters["sample"]) == sorted(s for s, _ in rows)
+    for sample, path in rows:
+        contour = read_shape(res / "restored" / f"{sample}.csv")
+        arrays = np.load(res / "restored" / f"{sample}.npz", allow_pickle=False)
+        assert contour.points.shape == (160, 2) == arrays["points"].shape
+        assert np.all((arrays["confidence"] >= 0) & (arrays["confidence"] <= 1))
+        image = np.array(Image.open(res / "restored" / f"{sample}.png"))
+        assert image.shape == np.array(Image.open(path)).shape  # the input image's size
+        # The restored silhouette covers most of the input's foreground.
+        original = np.array(Image.open(path).convert("L")) > 127
+        overlap = (image > 0)[original].mean()
+        assert overlap > 0.85
+    for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png"]:
+        img = Image.open(res / "figures" / fig)
+        assert img.size[0] > 200 and np.asarray(img.convert("L")).std() > 5
+
+
+def test_2d_damaged_butterfly_is_restored_closer_to_its_original(butterfly_run):
+    workdir, _ = butterfly_run
+    table = pd.read_csv(workdir / "results" / "evaluation" / "restoration_error.tsv", sep="\t")
+    row = table.set_index("sample").loc["b3"]
+    assert row["missing_fraction"] > 0.03
+    assert row["after_missing"] < 0.5 * row["before_missing"]
+    assert row["after_all"] < row["before_all"]
+
+
+def jobs_by_rule(dry_run_stdout):
+    """(rule, sample) pairs of the jobs a dry run would execute."""
+    jobs = []
+    for block in re.split(r"\n(?=(?:local)?(?:rule|checkpoint) )", dry_run_stdout):
+        head = re.match(r"(?:local)?(?:rule|checkpoint) (\w+):", block)
+        if head:
+            sample = re.search(r"wildcards:.*?sample=([\w.-]+)", block)
+            jobs.append((head.group(1), sample.group(1) if sample else None))
+    return jobs
+
+
+def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run):
+    workdir, rows = butterfly_run
+    proc = snakemake(workdir, "-n")
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+    sheet = workdir / "samples.tsv"
+    original = sheet.read_text()
+    try:
+        sheet.write_text(original + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
+        jobs = jobs_by_rule(snakemake(workdir, "-n").stdout)
+    finally:
+        sheet.write_text(original)
+    per_sample = {(r, s) for r, s in jobs if r in {"damage", "normalize", "align", "match"}}
+    assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
+    rules = {r for r, _ in jobs}
+    assert {"assemble", "restore_rough", "cluster"} <= rules
+    assert "template" not in rules
+
+
+def test_3d_faces_run_restores_damaged_face(tmp_path):
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
+    config = """
+resolution: {low: 300, high: 900}
+align: {estimate_scale: true}
+match: {max_points: 600, max_iter: 60}
+cluster: {n_clusters: 1, min_cluster_size: 4}
+damage: {samples: [f36], fraction: 0.15, mode: cut}
+"""
+    write_scenario(tmp_path, rows, config)
+    snakemake(tmp_path)
+    res = tmp_path / "results"
+    mesh = read_shape(res / "restored" / "f36.ply")
+    assert mesh.kind == "mesh" and len(mesh.points) > 800
+    assert mesh.faces.max() < len(mesh.points)
+    table = pd.read_csv(res / "evaluation" / "restoration_error.tsv", sep="\t")
+    row = table.set_index("sample").loc["f36"]
+    assert row["missing_fraction"] > 0.05
+    assert row["after_missing"] < 0.5 * row["before_missing"]
+    # Restored shapes come back in the input coordinates (mm), not the normalised frame.
+    original = read_shape(FACES / "f36.ply").points
+    assert np.abs(mesh.points.mean(0) - original.mean(0)).max() < 10
+    assert row["after_all"] < 2.0  # mm, on faces about 170 x 224 mm
+
+
+def test_flagged_sample_is_named_and_the_run_goes_on(tmp_path):
+    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 7)]
+    config = BUTTERFLY_CONFIG.replace("fraction: 0.12", "fraction: 0.3") + (
+        "restore: {max_missing_fraction: 0.1}\n"
+    )
+    write_scenario(tmp_path, rows, config)
+    proc = snakemake(tmp_path)
+    summary = pd.read_csv(tmp_path / "results" / "summary.tsv", sep="\t").set_index("sample")
+    assert summary.loc["b3", "flagged"] and not summary.drop("b3")["flagged"].any()
+    assert "b3" in proc.stderr and "max_missing_fraction" in proc.stderr
+    assert (tmp_path / "results" / "restored" / "b3.csv").exists()
