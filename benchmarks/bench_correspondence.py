@@ -27,7 +27,9 @@ Protocol, per face j (template = f18, fixed; f18 itself is also a sample):
 Methods: "none" (rigid only), "cpd" (fit_cpd defaults, standard sigma2 initialisation),
 "cpd-s0.01" (fit_cpd with initial sigma2 = 0.01, trusting the rigid pre-alignment), "mls"
 (Eq. 9, fit_mls defaults: 150 farthest-point control points, q from CPD with sigma2 = 0.01,
-snapped, robust rejection, 5 local rigid refinements; geodesic weights),
+snapped, robust rejection, 5 local rigid refinements; geodesic weights), "mls-nearest"
+(Eq. 9, no CPD: q = nearest sample point of p after the rigid alignment, then 30 local rigid
+refinements with patches of 3 control-point spacings),
 "mls-landmarks" (Eq. 9 from 40 true landmarks with 0.5 % picking noise, landmarks inside the
 cut dropped: a stand-in for the paper's manual picks, it uses the ground truth), and "oracle"
 (the template deformed exactly onto the true vertices: the floor set by re-sampling, noise and
@@ -134,6 +136,17 @@ def run(args):
                 deformation = fit_deformation(
                     "mls", tpl, sample, source_faces=tri, landmarks=(tpl[k], q), seed=args.seed
                 )
+            elif method == "mls-nearest":
+                deformation = fit_deformation(
+                    "mls",
+                    tpl,
+                    sample,
+                    source_faces=tri,
+                    seed=args.seed,
+                    init="nearest",
+                    refine_iter=30,
+                    patch_radius=3.0,
+                )
             elif method == "cpd-s0.01":
                 deformation = fit_deformation("cpd", tpl, sample, seed=args.seed, sigma2=0.01)
             else:
@@ -226,7 +239,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=int, default=0, help="first N faces only (0: all 12)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--methods", default="oracle,none,cpd,cpd-s0.01,mls,mls-landmarks")
+    parser.add_argument(
+        "--methods", default="oracle,none,cpd,cpd-s0.01,mls,mls-nearest,mls-landmarks"
+    )
     parser.add_argument("--n-sample", type=int, default=N_SAMPLE, help="surface samples per face")
     parser.add_argument("--out", type=Path, default=None, help="write a Markdown report here")
     args = parser.parse_args()

@@ -58,11 +58,21 @@ def planted(m, n, rank=3, frac=0.05, block=0.2, seed=0):
     return L, D, mask
 
 
-def measure(fn):
-    tracemalloc.start()
+MEM_ITERS = 2
+
+
+def measure(fn, mem_fn):
+    """Time fn() without tracing; then the tracemalloc peak of mem_fn() (MEM_ITERS iterations).
+
+    tracemalloc slows every Python-level allocation, which distorts small, fast problems, so
+    the timed run is untraced; every method allocates its working arrays in the first
+    iteration, so a short traced run gives the same peak.
+    """
     t0 = time.perf_counter()
     out = fn()
     elapsed = time.perf_counter() - t0
+    tracemalloc.start()
+    mem_fn()
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return out, elapsed, peak
@@ -110,14 +120,19 @@ def bench(label, D, mask, L, args, tl_default_iters):
     D0 = np.where(mask, D, 0.0)
     print(f"# {label}: m={m} n={n} load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
 
-    res, el, pk = measure(lambda: masked_rpca(D, mask))
+    res, el, pk = measure(
+        lambda: masked_rpca(D, mask), lambda: masked_rpca(D, mask, max_iter=MEM_ITERS)
+    )
     ours = row("ours float64", n, res.A, el, pk, nbytes, res.iterations, res.residuals[-1], L, mask)
     ours["rank"] = res.rank
     rows.append(ours)
     A64 = res.A
     del res
 
-    r32, el, pk = measure(lambda: masked_rpca(D, mask, dtype=np.float32, tol=1e-6))
+    r32, el, pk = measure(
+        lambda: masked_rpca(D, mask, dtype=np.float32, tol=1e-6),
+        lambda: masked_rpca(D, mask, dtype=np.float32, tol=1e-6, max_iter=MEM_ITERS),
+    )
     d32 = np.linalg.norm(r32.A - A64) / np.linalg.norm(A64)
     rows.append(
         row(
@@ -137,7 +152,10 @@ def bench(label, D, mask, L, args, tl_default_iters):
     del r32
     print(f"  ours done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
 
-    ref, el, pk = measure(lambda: reference_rpca(D, mask, tol=TOL, max_time=args.ref_max_time))
+    ref, el, pk = measure(
+        lambda: reference_rpca(D, mask, tol=TOL, max_time=args.ref_max_time),
+        lambda: reference_rpca(D, mask, tol=TOL, max_iter=MEM_ITERS),
+    )
     note = f"stopped by --ref-max-time {args.ref_max_time:.0f}s" if ref["timed_out"] else ""
     dref = np.linalg.norm(ref["A"] - A64) / np.linalg.norm(ref["A"])
     note = (note + "; " if note else "") + f"rel. diff ours vs ref A {dref:.1e}"
@@ -160,7 +178,11 @@ def bench(label, D, mask, L, args, tl_default_iters):
     print(f"  ref done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
 
     tl_iters = args.tl_matched_iters if n >= 1000 else 1000
-    out, el, pk = measure(lambda: run_tensorly(D0, mask, 1 / np.sqrt(max(m, n)), tl_iters, True))
+    lam = 1 / np.sqrt(max(m, n))
+    out, el, pk = measure(
+        lambda: run_tensorly(D0, mask, lam, tl_iters, True),
+        lambda: run_tensorly(D0, mask, lam, MEM_ITERS, True),
+    )
     note = f"n_iter_max={tl_iters} (per-iteration timing only)" if n >= 1000 else ""
     rows.append(
         row(
@@ -181,7 +203,8 @@ def bench(label, D, mask, L, args, tl_default_iters):
     print(f"  tensorly matched done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
     if tl_default_iters:
         out, el, pk = measure(
-            lambda: run_tensorly(D0, mask, 1 / np.sqrt(max(m, n)), tl_default_iters, False)
+            lambda: run_tensorly(D0, mask, lam, tl_default_iters, False),
+            lambda: run_tensorly(D0, mask, lam, MEM_ITERS, False),
         )
         rows.append(
             row(
@@ -222,8 +245,8 @@ def main():
     print(f"command: {' '.join(sys.argv)}")
     print(f"BLAS: {blas}; cpus: {os.cpu_count()}; load at start: {os.getloadavg()}")
     print(
-        f"numpy {np.__version__}; tol {TOL}; lam = 1/sqrt(max(m, n)); memory = tracemalloc "
-        "peak / (m*n*8 bytes)\n"
+        f"numpy {np.__version__}; tol {TOL}; lam = 1/sqrt(max(m, n)); time: untraced full run; "
+        f"memory: tracemalloc peak of a separate {MEM_ITERS}-iteration run / (m*n*8 bytes)\n"
     )
     all_rows = []
     for n in ns:

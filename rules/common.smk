@@ -15,7 +15,6 @@ sys.path.insert(0, str(LIBRARY_ROOT))
 
 from intrashape.sheet import SampleSheet  # noqa: E402
 
-
 validate(config, schema="../schemas/config.schema.yaml")
 
 
@@ -72,7 +71,9 @@ def cluster_ids():
 
 
 def cluster_of(wildcards):
-    table = pd.read_csv(checkpoints.cluster.get().output.clusters, sep="\t", dtype={"sample": str})
+    table = pd.read_csv(
+        checkpoints.cluster.get().output.clusters, sep="\t", dtype={"sample": str}
+    )
     cluster = int(table.loc[table["sample"] == wildcards.sample, "cluster"].iloc[0])
     return f"results/refine/cluster_{cluster}.npz"
 
@@ -92,7 +93,9 @@ def all_targets(wildcards):
         "results/figures/dendrogram.png",
         "results/figures/summary.png",
     ]
-    targets += expand("results/restored/{sample}.{fmt}", sample=SAMPLES, fmt=RESTORED_FORMATS)
+    targets += expand(
+        "results/restored/{sample}.{fmt}", sample=SAMPLES, fmt=RESTORED_FORMATS
+    )
     targets += expand("results/restored/{sample}.npz", sample=SAMPLES)
     targets += cluster_figures(wildcards)
     if SHEET.damaged:

@@ -9,21 +9,21 @@ rule align:
         code=code("io", "align", "normalize"),
     output:
         "results/aligned/{sample}.npz",
+    log:
+        "results/logs/align/{sample}.log",
+    benchmark:
+        "results/benchmarks/align/{sample}.tsv"
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
     params:
         estimate_scale=config["align"]["estimate_scale"],
         trim=config["align"]["trim"],
         max_iter=config["align"]["max_iter"],
         seed=config["seed"],
-    log:
-        "results/logs/align/{sample}.log",
-    benchmark:
-        "results/benchmarks/align/{sample}.tsv"
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=20,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/align.py"
 
@@ -36,24 +36,25 @@ rule match:
         code=code("io", "deform", "correspond", "evaluate"),
     output:
         "results/matched/{sample}.npz",
+    log:
+        "results/logs/match/{sample}.log",
+    benchmark:
+        "results/benchmarks/match/{sample}.tsv"
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
     params:
         method=config["match"]["method"],
         max_distance=config["match"]["max_distance"],
         substitute=config["match"]["substitute"],
         null_margin=config["match"]["null_margin"],
         deform={
-            k: config["match"][k] for k in ("beta", "lam", "w", "max_iter", "max_points")
+            k: config["match"][k]
+            for k in ("beta", "lam", "w", "sigma2", "max_iter", "max_points")
         },
         seed=config["seed"],
-    log:
-        "results/logs/match/{sample}.log",
-    benchmark:
-        "results/benchmarks/match/{sample}.tsv"
-    threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=30,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/match.py"

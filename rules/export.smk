@@ -13,16 +13,16 @@ rule export:
     output:
         shapes=expand("results/restored/{{sample}}.{fmt}", fmt=RESTORED_FORMATS),
         arrays="results/restored/{sample}.npz",
-    params:
-        merge=config["restore"]["merge"],
     log:
         "results/logs/export/{sample}.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        merge=config["restore"]["merge"],
     script:
         "../scripts/export.py"
 
@@ -31,19 +31,21 @@ rule evaluate:
     input:
         restored=collect("results/restored/{sample}.npz", sample=SHEET.damaged),
         originals=[SHEET.original_path(s) for s in SHEET.damaged],
+        damaged=[SHEET.group_path(s) for s in SHEET.damaged],
+        template="results/template/template.npz",
         code=code("io", "evaluate"),
     output:
         "results/evaluation/restoration_error.tsv",
-    params:
-        samples=SHEET.damaged,
     log:
         "results/logs/evaluate.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        samples=SHEET.damaged,
     script:
         "../scripts/evaluate.py"
 
@@ -57,15 +59,15 @@ rule summary:
         code=code("io", "restore"),
     output:
         "results/summary.tsv",
-    params:
-        samples=SAMPLES,
     log:
         "results/logs/summary.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        samples=SAMPLES,
     script:
         "../scripts/summary.py"

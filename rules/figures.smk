@@ -16,12 +16,12 @@ rule figure_cluster:
         ),
     log:
         "results/logs/figures/cluster_{cluster}.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/figure_cluster.py"
 
@@ -38,11 +38,11 @@ rule figure_summary:
         ),
     log:
         "results/logs/figures/summary.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/figure_summary.py"

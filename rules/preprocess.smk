@@ -8,18 +8,18 @@ rule damage:
     output:
         shape="results/damaged/{sample}.{ext}",
         truth="results/damaged/{sample}.{ext}.truth.npz",
-    params:
-        fraction=config["damage"]["fraction"],
-        mode=config["damage"]["mode"],
-        seed=config["seed"],
     log:
         "results/logs/damage/{sample}.{ext}.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        fraction=config["damage"]["fraction"],
+        mode=config["damage"]["mode"],
+        seed=config["seed"],
     script:
         "../scripts/damage.py"
 
@@ -30,16 +30,16 @@ rule normalize:
         code=code("io", "normalize"),
     output:
         "results/normalized/{sample}.npz",
-    params:
-        scale=sample_scale,
     log:
         "results/logs/normalize/{sample}.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        scale=sample_scale,
     script:
         "../scripts/normalize.py"
 
@@ -50,19 +50,19 @@ rule template:
         code=code("io", "template"),
     output:
         "results/template/template.npz",
+    log:
+        "results/logs/template.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=20,
     params:
         sample=TEMPLATE,
         low=config["resolution"]["low"],
         high=config["resolution"]["high"],
         roi=config["roi"],
         seed=config["seed"],
-    log:
-        "results/logs/template.log",
-    threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=20,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/template.py"

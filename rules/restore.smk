@@ -8,17 +8,17 @@ rule assemble:
         code=code("io", "matrix"),
     output:
         "results/matrix/{res}.npz",
-    params:
-        samples=SAMPLES,
-        max_missing_fraction=config["restore"]["max_missing_fraction"],
     log:
         "results/logs/assemble/{res}.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=4000,
         runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        samples=SAMPLES,
+        max_missing_fraction=config["restore"]["max_missing_fraction"],
     script:
         "../scripts/assemble.py"
 
@@ -29,20 +29,20 @@ rule restore_rough:
         code=code("io", "rpca", "restore"),
     output:
         "results/restore_rough/low.npz",
-    params:
-        c=config["restore"]["c"],
-        tol=config["restore"]["tol"],
-        max_iter=config["restore"]["max_iter"],
     log:
         "results/logs/restore_rough.log",
     benchmark:
         "results/benchmarks/restore_rough.tsv"
+    conda:
+        "../envs/intrashape.yaml"
     threads: 2
     resources:
         mem_mb=8000,
         runtime=30,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        c=config["restore"]["c"],
+        tol=config["restore"]["tol"],
+        max_iter=config["restore"]["max_iter"],
     script:
         "../scripts/restore_rough.py"
 
@@ -60,20 +60,20 @@ checkpoint cluster:
             caption="../report/dendrogram.rst",
             category="Clustering",
         ),
+    log:
+        "results/logs/cluster.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
     params:
         linkage=config["cluster"]["linkage"],
         n_clusters=config["cluster"]["n_clusters"],
         height=config["cluster"]["height"],
         min_cluster_size=config["cluster"]["min_cluster_size"],
         labels=dict(zip(SAMPLES, SHEET.column("label"))),
-    log:
-        "results/logs/cluster.log",
-    threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=10,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/cluster.py"
 
@@ -86,19 +86,19 @@ rule refine:
         code=code("io", "rpca", "restore"),
     output:
         "results/refine/cluster_{cluster}.npz",
-    params:
-        c=config["restore"]["c"],
-        tol=config["restore"]["tol"],
-        max_iter=config["restore"]["max_iter"],
     log:
         "results/logs/refine/cluster_{cluster}.log",
     benchmark:
         "results/benchmarks/refine/cluster_{cluster}.tsv"
+    conda:
+        "../envs/intrashape.yaml"
     threads: 2
     resources:
         mem_mb=8000,
         runtime=60,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        c=config["restore"]["c"],
+        tol=config["restore"]["tol"],
+        max_iter=config["restore"]["max_iter"],
     script:
         "../scripts/refine.py"

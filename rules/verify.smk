@@ -21,6 +21,16 @@ rule verify:
             category="Verification",
             labels={"variant": "{variant}", "figure": "overview"},
         ),
+    log:
+        "results/logs/verify/{variant}.log",
+    benchmark:
+        "results/benchmarks/verify/{variant}.tsv"
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=60,
     params:
         excluded=SHEET.damaged,
         n_originals=config["verify"]["n_originals"],
@@ -29,33 +39,25 @@ rule verify:
         mode=config["verify"]["mode"],
         c=config["restore"]["c"],
         seed=config["seed"],
-    log:
-        "results/logs/verify/{variant}.log",
-    benchmark:
-        "results/benchmarks/verify/{variant}.tsv"
-    threads: 2
-    resources:
-        mem_mb=8000,
-        runtime=60,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/verify.py"
 
 
 rule verify_table:
     input:
-        collect("results/verify/{variant}/errors.tsv", variant=config["verify"]["variants"]),
+        collect(
+            "results/verify/{variant}/errors.tsv", variant=config["verify"]["variants"]
+        ),
     output:
         "results/verify/errors.tsv",
     log:
         "results/logs/verify/table.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/verify_table.py"
 
@@ -71,6 +73,14 @@ rule c_curve:
             caption="../report/c_curve.rst",
             category="Verification",
         ),
+    log:
+        "results/logs/verify/c_curve.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=60,
     params:
         excluded=SHEET.damaged,
         c_values=config["c_study"]["grid"],
@@ -79,14 +89,6 @@ rule c_curve:
         fraction=config["verify"]["fraction"],
         mode=config["verify"]["mode"],
         seed=config["seed"],
-    log:
-        "results/logs/verify/c_curve.log",
-    threads: 2
-    resources:
-        mem_mb=8000,
-        runtime=60,
-    conda:
-        "../envs/intrashape.yaml"
     script:
         "../scripts/c_curve.py"
 
@@ -102,18 +104,18 @@ rule c_study:
             caption="../report/c_study.rst",
             category="Verification",
         ),
-    params:
-        c_values=config["c_study"]["values"],
-        tol=config["restore"]["tol"],
-        max_iter=config["restore"]["max_iter"],
     log:
         "results/logs/verify/c_study.log",
+    conda:
+        "../envs/intrashape.yaml"
     threads: 2
     resources:
         mem_mb=8000,
         runtime=60,
-    conda:
-        "../envs/intrashape.yaml"
+    params:
+        c_values=config["c_study"]["values"],
+        tol=config["restore"]["tol"],
+        max_iter=config["restore"]["max_iter"],
     script:
         "../scripts/c_study.py"
 
@@ -121,7 +123,12 @@ rule c_study:
 rule verify_all:
     input:
         "results/verify/errors.tsv",
-        collect("results/verify/{variant}/errors.png", variant=config["verify"]["variants"]),
-        collect("results/verify/{variant}/overview.png", variant=config["verify"]["variants"]),
+        collect(
+            "results/verify/{variant}/errors.png", variant=config["verify"]["variants"]
+        ),
+        collect(
+            "results/verify/{variant}/overview.png",
+            variant=config["verify"]["variants"],
+        ),
         "results/verify/c_curve.png",
         "results/verify/c_study.png",

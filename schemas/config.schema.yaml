@@ -95,8 +95,12 @@ properties:
     properties:
       method:
         type: string
-        enum: [cpd, none]
-        description: "Deformation of the template: `cpd` (coherent point drift) or `none` (rigid only)."
+        enum: [cpd, mls, none]
+        description: >-
+          Deformation of the template: `cpd` (coherent point drift, Myronenko and Song 2010),
+          `mls` (the paper's moving-least-squares affine deformation, Eq. 9, with geodesic
+          weights on the template mesh and automatic control points; slower), or `none`
+          (rigid only).
         default: cpd
       max_distance:
         type: number
@@ -136,6 +140,14 @@ properties:
         exclusiveMaximum: 1
         description: CPD outlier weight.
         default: 0.1
+      sigma2:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          Initial CPD variance in squared RMS-radius units; null uses the standard start (the
+          mean squared distance), which on pre-aligned shapes starts too coarse and often ends
+          worse than rigid alignment (benchmarks/RESULTS_correspondence.md).
+        default: 0.01
       max_iter:
         type: integer
         minimum: 1
@@ -266,7 +278,7 @@ properties:
           `paper`: the group holds the originals and all copies (6 + 30); `held_out`: a copy
           is restored from a group without its own original; `isolated`: without its original
           and without its sibling copies.
-        default: [paper, held_out]
+        default: [paper, held_out, isolated]
   c_study:
     type: object
     description: Parameter study of c in lambda = c / sqrt(m) (Sec. 3.4.2, Fig. 9).

@@ -2,8 +2,6 @@
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from intrashape.figures import plot_error_curve
 from intrashape.io import load_npz
 from intrashape.logs import rule_logger
@@ -24,19 +22,18 @@ study = parameter_study(
     n_damaged=params.n_damaged,
     fraction=params.fraction,
     mode=params.mode,
+    variant="held_out",  # with its own original in the group, PCA completion is exact
     seed=params.seed,
     ordered=dim == 2,
 )
 study.table.to_csv(snakemake.output.table, sep="\t", index=False, float_format="%.6g")
 log.info("best c for masked RPCA: %s\n%s", study.best_c(), study.table.to_string())
-methods = ["masked_rpca", "rpca"]
-errors = np.array(
-    [
-        [
-            study.table.query("c == @c and method == @m")["mean_error"].iloc[0]
-            for c in params.c_values
-        ]
-        for m in methods
-    ]
+methods = ["masked_rpca", "rpca", "mean", "pca"]
+curves = study.table.pivot(index="method", columns="c", values="mean_error")
+plot_error_curve(
+    list(params.c_values),
+    curves.loc[methods, list(params.c_values)].to_numpy(),
+    snakemake.output.figure,
+    labels=methods,
+    title="Verification error against c (held-out originals)",
 )
-plot_error_curve(list(params.c_values), errors, snakemake.output.figure, labels=methods)

@@ -25,5 +25,5 @@ plot_cluster_gallery(
     unstack(refined["A"], dim),
     snakemake.output[0],
     faces=tpl["high_faces"] if len(tpl["high_faces"]) else None,
-    title=f"Cluster {cluster}: matched inputs (top, missing in red) and restorations (bottom)",
+    title=f"Cluster {cluster}: inputs above restorations",
 )

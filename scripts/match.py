@@ -18,8 +18,16 @@ log = rule_logger(snakemake.log[0], f"match[{sample}]")
 target = load_npz(snakemake.input.aligned, required=("points",))["points"]
 faces = load_npz(snakemake.input.sample, required=("faces",))["faces"]
 tpl = load_npz(snakemake.input.template, required=("points", "low_points", "high_points"))
+tpl_faces = load_npz(snakemake.input.template, required=("faces",))["faces"]
 options = params.deform if params.method == "cpd" else {}
-deformation = fit_deformation(params.method, tpl["points"], target, seed=params.seed, **options)
+deformation = fit_deformation(
+    params.method,
+    tpl["points"],
+    target,
+    source_faces=tpl_faces if len(tpl_faces) else None,
+    seed=params.seed,
+    **options,
+)
 (log.info if deformation else log.warning)("sample %s: %s", sample, deformation.message)
 arrays = {"deform_converged": np.bool_(bool(deformation))}
 for res in ("low", "high"):

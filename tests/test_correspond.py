@@ -80,3 +80,19 @@ def test_rim_band_next_to_a_hole_becomes_null(rng):
     assert not grown[ring].any()
     assert grown[np.linalg.norm(template[:, :2], axis=1) > 0.5].all()
     assert np.array_equal(grow_null_region(template, observed, 0.0), observed)
+
+
+def test_symmetric_distance_penalises_a_hole(rng):
+    from intrashape.evaluate import symmetric_distance
+
+    points, faces = grid_surface(20)
+    assert symmetric_distance(points, faces, points, faces) == pytest.approx(0.0, abs=1e-12)
+    hole = np.linalg.norm(points[:, :2], axis=1) < 0.5
+    keep = ~hole
+    index = np.full(len(points), -1)
+    index[keep] = np.arange(keep.sum())
+    cut_faces = index[faces[keep[faces].all(axis=1)]]
+    holed = symmetric_distance(points[keep], cut_faces, points, faces)
+    assert holed > 0.02
+    shifted = symmetric_distance(points + [0, 0, 0.01], faces, points, faces)
+    assert shifted == pytest.approx(0.01, rel=0.05)

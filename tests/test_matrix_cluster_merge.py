@@ -63,12 +63,17 @@ def test_flagged_samples_join_nearest_cluster_but_stay_out_of_the_hierarchy(rng)
     assert all(7 not in g for g in result.groups.values())
 
 
-def test_confidence_and_merge():
-    E = np.array([[0.0, 0.0], [0.01, 0.0], [0.5, 0.0], [0.0, 0.0]])
-    observed = np.array([True, True, True, False])
-    conf = point_confidence(E, observed, noise=0.05)
-    assert conf[0] == 0 and conf[1] < 0.1 and conf[2] > 0.99 and conf[3] == 1
-    restored = np.ones((4, 2))
-    measured = np.zeros((4, 2))
+def test_confidence_and_merge(rng):
+    E = rng.normal(scale=0.01, size=(200, 3))  # individual shape: small, everywhere
+    E[0] = [0.5, 0.0, 0.0]  # a corrupted observed point
+    observed = np.ones(200, bool)
+    observed[1] = False  # a missing point
+    conf = point_confidence(E, observed)
+    assert conf[0] == 1 and conf[1] == 1
+    assert np.mean(conf[2:] == 0) > 0.95
+    restored = np.ones((200, 2))
+    measured = np.zeros((200, 2))
     merged = merge_points(restored, measured, conf)
     assert np.allclose(merged[:, 0], conf)
+    with pytest.raises(ValueError, match="low < high"):
+        point_confidence(E, observed, low=3, high=2)

@@ -157,3 +157,66 @@ def test_flagged_sample_is_named_and_the_run_goes_on(tmp_path):
     assert summary.loc["b3", "flagged"] and not summary.drop("b3")["flagged"].any()
     assert "b3" in proc.stderr and "max_missing_fraction" in proc.stderr
     assert (tmp_path / "results" / "restored" / "b3.csv").exists()
+
+
+def bad_file_scenario(tmp_path, name, writer, suffix, template):
+    """Four good faces (or butterflies) and one bad file, with an explicit template."""
+    good = (
+        [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:4]]
+        if suffix in (".ply", ".xyz")
+        else [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 5)]
+    )
+    bad = tmp_path / f"{name}{suffix}"
+    writer(bad)
+    write_scenario(tmp_path, good + [(name, bad)], f"template: {template}\n")
+    return bad
+
+
+def write_nan_xyz(path):
+    path.write_text("0 0 0\n1 0 0\n0 1 0\n0 0 nan\n1 1 1\n")
+
+
+def write_black_png(path):
+    Image.fromarray(np.zeros((40, 40), np.uint8)).save(path)
+
+
+@pytest.mark.parametrize(
+    "writer, suffix, template, problem",
+    [
+        (write_nan_xyz, ".xyz", "f18", "NaN"),
+        (lambda p: p.write_bytes(b""), ".ply", "f18", "empty"),
+        (write_black_png, ".png", "b1", "foreground"),
+    ],
+)
+def test_bad_file_fails_naming_sample_and_file(tmp_path, writer, suffix, template, problem):
+    bad = bad_file_scenario(tmp_path, "broken", writer, suffix, template)
+    before = bad.read_bytes()
+    proc = snakemake(tmp_path, "results/normalized/broken.npz", check=False)
+    assert proc.returncode != 0
+    message = proc.stdout + proc.stderr
+    assert "broken" in message and str(bad) in message
+    assert re.search(problem, message, re.IGNORECASE)
+    assert not (tmp_path / "results" / "normalized" / "broken.npz").exists()
+    assert bad.read_bytes() == before  # inputs are never modified
+
+
+@pytest.mark.parametrize(
+    "config, problem",
+    [
+        ("resolutoin: {low: 10}\n", "resolutoin"),
+        ("match: {method: magic}\n", "magic"),
+    ],
+)
+def test_config_typo_is_rejected_before_any_job(tmp_path, config, problem):
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:4]]
+    write_scenario(tmp_path, rows, config)
+    proc = snakemake(tmp_path, "-n", check=False)
+    assert proc.returncode != 0 and problem in proc.stdout + proc.stderr
+    assert not (tmp_path / "results").exists()
+
+
+def test_too_few_samples_fails_at_dag_build(tmp_path):
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:3]]
+    write_scenario(tmp_path, rows, "")
+    proc = snakemake(tmp_path, "-n", check=False)
+    assert proc.returncode != 0 and "at least 4" in proc.stdout + proc.stderr

@@ -31,6 +31,7 @@ from scipy import linalg
 from scipy.spatial import cKDTree
 
 from intrashape import geodesic
+from intrashape.template import farthest_point_sample
 
 try:  # a scikit-learn dependency; limits BLAS threads during the many small solves
     from threadpoolctl import threadpool_limits
@@ -153,7 +154,7 @@ def _subsample(
     if n <= max_points:
         return np.arange(n)
     if how == "fps":
-        return np.sort(_farthest_point_indices(points, max_points, rng))
+        return np.sort(farthest_point_sample(points, max_points, rng))
     return np.sort(rng.choice(n, size=max_points, replace=False))
 
 
@@ -254,8 +255,8 @@ def fit_cpd(
     tol : float
         Convergence threshold on the relative change of the negative log-likelihood.
     max_points : int
-        Both point sets are subsampled (seeded, uniformly without replacement) to at most this
-        many points for the fit; the E-step matrix P is (M_fit, N_fit) float64, so
+        Both point sets are subsampled (seeded, see ``subsample``) to at most this many points
+        for the fit; the E-step matrix P is (M_fit, N_fit) float64, so
         ``max_points=2000`` needs about 32 MB per copy.
     subsample : {"fps", "random"}
         How the fit subsets are drawn: farthest-point sampling from a seeded start (default;
@@ -543,18 +544,6 @@ class _MLSField:
         return out
 
 
-def _farthest_point_indices(points: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
-    n = len(points)
-    k = min(k, n)
-    chosen = np.empty(k, dtype=np.int64)
-    chosen[0] = rng.integers(n)
-    dist = np.sum((points - points[chosen[0]]) ** 2, axis=1)
-    for i in range(1, k):
-        chosen[i] = int(np.argmax(dist))
-        dist = np.minimum(dist, np.sum((points - points[chosen[i]]) ** 2, axis=1))
-    return chosen
-
-
 def fit_mls(
     source: np.ndarray,
     target: np.ndarray,
@@ -669,7 +658,7 @@ def fit_mls(
         k = n_control if n_control is not None else (150 if dim == 3 else 48)
         if int(k) < dim + 1:
             raise ValueError(f"n_control must be >= {dim + 1}, got {k}")
-        p = src[_farthest_point_indices(src, int(k), rng)]
+        p = src[farthest_point_sample(src, int(k), rng)]
         if init == "cpd":
             cpd = fit_cpd(src, tgt, seed=seed, **({"sigma2": 0.01} | (cpd_params or {})))
             q = cpd(p)

@@ -57,10 +57,45 @@ def distance_to_shape(
     return cKDTree(dense).query(np.asarray(points, dtype=float))[0]
 
 
+def symmetric_distance(
+    points: np.ndarray,
+    faces: np.ndarray | None,
+    reference: np.ndarray,
+    reference_faces: np.ndarray | None = None,
+) -> float:
+    """Mean symmetric surface distance between two shapes, in their (common) units.
+
+    ``0.5 * (mean_x d(x, reference) + mean_y d(y, shape))`` over dense samplings of both
+    surfaces (:func:`densify_surface`): a shape missing part of the reference is penalised by
+    the second term, one with extra or displaced parts by the first.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    faces : (n_faces, 3) int array or None
+        Triangles of ``points`` (3D), None for a closed 2D contour or a point cloud.
+    reference : (n_ref, dim) float array
+    reference_faces : (n_ref_faces, 3) int array or None
+
+    Returns
+    -------
+    float
+    """
+    a = densify_surface(points, faces)
+    b = densify_surface(reference, reference_faces)
+    return 0.5 * float(cKDTree(b).query(a)[0].mean() + cKDTree(a).query(b)[0].mean())
+
+
 def restoration_error(
-    arrays: dict, truth_points: np.ndarray, truth_faces: np.ndarray | None = None
+    arrays: dict,
+    truth_points: np.ndarray,
+    truth_faces: np.ndarray | None = None,
+    *,
+    damaged_points: np.ndarray | None = None,
+    damaged_faces: np.ndarray | None = None,
+    restored_faces: np.ndarray | None = None,
 ) -> dict[str, float]:
-    """Mean distances to the undamaged original before and after restoration.
+    """Distances to the undamaged original before and after restoration.
 
     Parameters
     ----------
@@ -71,14 +106,20 @@ def restoration_error(
     truth_points : (n, dim) float array
         The undamaged original, in the same input coordinates.
     truth_faces : (n_faces, 3) int array or None
+    damaged_points, damaged_faces : arrays, optional
+        The damaged input file's shape; with them the symmetric distances are reported too.
+    restored_faces : (n_faces, 3) int array or None
+        The template's triangles over the exported points (3D meshes).
 
     Returns
     -------
     dict
-        ``missing_fraction``; ``before_all`` / ``after_all``: mean distance of the measured and of
-        the exported points to the original's surface over all template points;
+        ``missing_fraction``; ``before_all`` / ``after_all``: mean distance of the measured and
+        of the exported points to the original's surface over all template points;
         ``before_missing`` / ``after_missing``: the same over the null points only;
-        ``restored_all``: the unmerged restoration. All in input units.
+        ``restored_all``: the unmerged restoration; ``symmetric_before`` /
+        ``symmetric_after``: :func:`symmetric_distance` from the damaged input file and from
+        the exported shape to the original. All in input units.
     """
     dense = densify_surface(truth_points, truth_faces)
     tree = cKDTree(dense)
@@ -91,7 +132,7 @@ def restoration_error(
             d = d[where]
         return float(d.mean()) if len(d) else float("nan")
 
-    return {
+    out = {
         "missing_fraction": float(missing.mean()),
         "before_all": mean(arrays["measured"]),
         "after_all": mean(arrays["points"]),
@@ -99,3 +140,11 @@ def restoration_error(
         "before_missing": mean(arrays["measured"], missing),
         "after_missing": mean(arrays["points"], missing),
     }
+    if damaged_points is not None:
+        out["symmetric_before"] = symmetric_distance(
+            damaged_points, damaged_faces, truth_points, truth_faces
+        )
+        out["symmetric_after"] = symmetric_distance(
+            arrays["points"], restored_faces, truth_points, truth_faces
+        )
+    return out

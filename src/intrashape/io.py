@@ -232,6 +232,8 @@ def _existing_file(path: str | os.PathLike) -> tuple[Path, str]:
         raise _fail(path, "file not found")
     if not p.is_file():
         raise _fail(path, "not a regular file")
+    if p.stat().st_size == 0:
+        raise _fail(path, "empty file (0 bytes)")
     if ext not in SUPPORTED_EXTENSIONS:
         raise _fail(
             path, f"unknown extension {p.suffix!r} (supported: {', '.join(SUPPORTED_EXTENSIONS)})"

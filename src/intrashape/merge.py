@@ -6,7 +6,7 @@ import numpy as np
 
 
 def point_confidence(
-    E: np.ndarray, observed: np.ndarray, *, noise: float | None = None
+    E: np.ndarray, observed: np.ndarray, *, low: float = 3.0, high: float = 6.0
 ) -> np.ndarray:
     """Per-point confidence in the restored position rather than the measured one.
 
@@ -20,10 +20,10 @@ def point_confidence(
         The sample's error column of Eq. (15), reshaped per point.
     observed : (n_points,) bool array
         Omega, per point.
-    noise : float, optional
-        Error norm at which confidence reaches ``1 - 1/e``; by default three times the median
-        error norm of the observed points (the median is a robust estimate of the matching
-        noise; a point needs an error well above it to be taken as corrupted).
+    low, high : float
+        In robust standard deviations of the sample's own error norms: below ``low`` the
+        measurement is kept (confidence 0), above ``high`` the restoration (confidence 1),
+        linear in between.
 
     Returns
     -------
@@ -31,19 +31,28 @@ def point_confidence(
 
     Notes
     -----
-    ``c = 1 - exp(-(|e| / noise)^2)`` on Omega and ``c = 1`` on its complement.
+    The error norm of an observed point mixes the sample's individual shape (which the
+    low-rank part of a small group cannot hold) with corruption; only errors far out in the
+    sample's own distribution count as corruption: with ``z = (|e| - median) / (1.4826 MAD)``
+    over the observed points, ``c = clip((z - low) / (high - low), 0, 1)`` on Omega and
+    ``c = 1`` on its complement.
     """
     E = np.asarray(E, dtype=float)
     observed = np.asarray(observed, dtype=bool)
     if E.ndim != 2 or observed.shape != (E.shape[0],):
         raise ValueError(
-            f"E must be (n_points, dim) and observed (n_points,), got {E.shape}, {observed.shape}"
+            f"E must be (n_points, dim) and observed (n_points,), got {E.shape}, "
+            f"{observed.shape}"
         )
+    if not 0 <= low < high:
+        raise ValueError(f"need 0 <= low < high, got {low}, {high}")
     norm = np.linalg.norm(E, axis=1)
-    if noise is None:
-        noise = 3.0 * float(np.median(norm[observed])) if observed.any() else 1.0
-    noise = max(noise, 1e-12)
-    confidence = 1.0 - np.exp(-((norm / noise) ** 2))
+    confidence = np.ones(len(norm))
+    if observed.any():
+        median = float(np.median(norm[observed]))
+        spread = 1.4826 * float(np.median(np.abs(norm[observed] - median)))
+        z = (norm - median) / max(spread, 1e-12 * max(median, 1.0))
+        confidence = np.clip((z - low) / (high - low), 0.0, 1.0)
     confidence[~observed] = 1.0
     return confidence
 

@@ -204,8 +204,9 @@ def masked_rpca(
     very small tol), falls back to the thin SVD of the triangular factor R of a QR
     decomposition of X (``R`` only, so no m x n orthogonal factor is formed).
 
-    **Memory.** Four m x n arrays in the working dtype (working copy of D, A, E, Y) plus
-    block-sized scratch: peak below 5 x the size of D in float64, and below 2.5 x in float32.
+    **Memory.** Four m x n arrays in the working dtype (working copy of D, A, E, Y), the
+    complement of the mask (bool) and block-sized scratch: measured tracemalloc peak 4.2-4.3 x
+    the size of D (float64) in float64 mode and 2.4-3.2 x in float32 mode.
 
     **float32.** Storage and element-wise steps in float32 (the Gram matrix and its
     eigendecomposition stay in float64). A float32 residual cannot go far below about

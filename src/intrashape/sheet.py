@@ -159,9 +159,14 @@ class SampleSheet:
             raise SheetError(f"config damage.samples: {missing} not in sample sheet {path}")
         sheet = cls(table, dims.pop(), list(damaged))
         if template == "auto":
-            counts = {
-                s: count_points(p) for s, p in zip(ids, absolute, strict=True) if s not in damaged
-            }
+            counts = {}
+            for sample, file in zip(ids, absolute, strict=True):
+                if sample in damaged:
+                    continue
+                try:
+                    counts[sample] = count_points(file)
+                except ValueError as err:
+                    raise SheetError(f"sample sheet {path}: sample {sample!r}: {err}") from None
             sheet.template = choose_template(counts)
         elif template not in ids:
             raise SheetError(f"config template: {template!r} is not a sample of {path}")

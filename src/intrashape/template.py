@@ -170,28 +170,29 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Samp
     return SampledTemplate(mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64))
 
 
-def farthest_point_sample(points: np.ndarray, n_points: int, seed: int = 0) -> np.ndarray:
+def farthest_point_sample(points: np.ndarray, n_points: int, rng) -> np.ndarray:
     """Indices of ``n_points`` points spread uniformly by farthest-point sampling.
 
     Parameters
     ----------
     points : (n, dim) float array
     n_points : int
-    seed : int
-        Chooses the first point.
+        Capped at ``n``.
+    rng : numpy.random.Generator or int
+        Chooses the first point (an int is used as a seed).
 
     Returns
     -------
-    (n_points,) int array
+    (n_points,) int array, in the order chosen.
     """
+    rng = np.random.default_rng(rng)
     n_points = min(n_points, len(points))
-    rng = np.random.default_rng(seed)
     chosen = np.empty(n_points, dtype=np.int64)
     chosen[0] = rng.integers(len(points))
-    dist = np.linalg.norm(points - points[chosen[0]], axis=1)
+    dist = np.sum((points - points[chosen[0]]) ** 2, axis=1)
     for k in range(1, n_points):
         chosen[k] = int(np.argmax(dist))
-        np.minimum(dist, np.linalg.norm(points - points[chosen[k]], axis=1), out=dist)
+        np.minimum(dist, np.sum((points - points[chosen[k]]) ** 2, axis=1), out=dist)
     return chosen
 
 

@@ -1,0 +1,62 @@
+import numpy as np
+import pytest
+from conftest import FACES
+
+from intrashape.io import read_shape
+from intrashape.normalize import normalize_points
+from intrashape.template import (
+    choose_template,
+    farthest_point_sample,
+    resample_contour,
+    roi_mask,
+    sample_template,
+)
+
+
+def test_auto_template_is_the_most_complete_eligible_sample():
+    counts = {"a": 10, "b": 30, "c": 30, "d": 50}
+    assert choose_template(counts, exclude=["d"]) == "b"  # tie goes to the first in the sheet
+    assert choose_template(counts) == "d"
+    with pytest.raises(ValueError, match="no sample"):
+        choose_template({"a": 1}, exclude=["a"])
+
+
+def test_contour_resampling_is_uniform_in_arc_length():
+    square = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float)
+    pts = resample_contour(square, 12)
+    steps = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
+    assert np.allclose(steps, 0.5)
+
+
+def test_mesh_template_is_remeshed_near_the_asked_resolution():
+    face = read_shape(FACES / "f18.ply")
+    norm = normalize_points(face.points).points
+    sampled = sample_template(norm, face.faces, 1500)
+    assert abs(len(sampled.points) - 1500) < 0.06 * 1500
+    assert sampled.faces.max() < len(sampled.points)
+    # vertices lie on the input surface: within a small fraction of the RMS radius
+    from intrashape.evaluate import distance_to_shape
+
+    dist = distance_to_shape(sampled.points, norm, face.faces)
+    assert np.percentile(dist, 95) < 0.01 and dist.max() < 0.03
+    # roughly uniform spacing: nearest-neighbour distances vary little
+    from scipy.spatial import cKDTree
+
+    nn = cKDTree(sampled.points).query(sampled.points, k=2)[0][:, 1]
+    assert nn.std() / nn.mean() < 0.35
+
+
+def test_roi_crop_box_and_sphere(rng):
+    pts = rng.uniform(-1, 1, size=(500, 3))
+    box = roi_mask(pts, {"box": {"min": [-1, -1, 0], "max": [1, 1, 1]}})
+    assert np.array_equal(box, pts[:, 2] >= 0)
+    ball = roi_mask(pts, {"sphere": {"center": [0, 0, 0], "radius": 0.5}})
+    assert np.array_equal(ball, np.linalg.norm(pts, axis=1) <= 0.5)
+    with pytest.raises(ValueError, match="3 coordinates"):
+        roi_mask(pts, {"box": {"min": [0, 0], "max": [1, 1]}})
+
+
+def test_farthest_point_sampling_spreads_points(rng):
+    pts = np.vstack([rng.normal(size=(900, 2)) * 0.01, rng.uniform(-1, 1, size=(100, 2))])
+    idx = farthest_point_sample(pts, 50, 0)
+    assert len(set(idx)) == 50 and np.sum(idx < 900) <= 3  # not fooled by the dense blob
