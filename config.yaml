@@ -11,6 +11,11 @@ align:
 match:
   method: cpd
   max_distance: 0.05
+restore:
+  # From the verification study (results/verify/c_curve.png): masked RPCA restores cut regions
+  # best at c >= 2; clustering uses the smoother c = 1 rough restoration (Sec. 3.4.2).
+  c: 2.0
+  c_rough: 1.0
 cluster:
   linkage: average
   n_clusters: 2

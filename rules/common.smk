@@ -97,6 +97,7 @@ def all_targets(wildcards):
         "results/restored/{sample}.{fmt}", sample=SAMPLES, fmt=RESTORED_FORMATS
     )
     targets += expand("results/restored/{sample}.npz", sample=SAMPLES)
+    targets += expand("results/figures/confidence/{sample}.png", sample=SAMPLES)
     targets += cluster_figures(wildcards)
     if SHEET.damaged:
         targets.append("results/evaluation/restoration_error.tsv")

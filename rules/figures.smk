@@ -46,3 +46,27 @@ rule figure_summary:
         runtime=10,
     script:
         "../scripts/figure_summary.py"
+
+
+rule figure_confidence:
+    input:
+        restored="results/restored/{sample}.npz",
+        template="results/template/template.npz",
+        code=code("io", "figures"),
+    output:
+        report(
+            "results/figures/confidence/{sample}.png",
+            caption="../report/confidence.rst",
+            category="Confidence",
+            labels={"sample": "{sample}"},
+        ),
+    log:
+        "results/logs/figures/confidence_{sample}.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/figure_confidence.py"

@@ -40,7 +40,7 @@ rule restore_rough:
         mem_mb=8000,
         runtime=30,
     params:
-        c=config["restore"]["c"],
+        c=config["restore"]["c_rough"] or config["restore"]["c"],
         tol=config["restore"]["tol"],
         max_iter=config["restore"]["max_iter"],
     script:

@@ -167,8 +167,19 @@ properties:
       c:
         type: number
         exclusiveMinimum: 0
-        description: lambda = c / sqrt(m), m the length of a shape vector (Sec. 3.4.2).
+        description: >-
+          lambda = c / sqrt(m), m the length of a shape vector (Sec. 3.4.2), for the refined
+          restoration (and the verification and parameter studies). Larger c keeps more of
+          each sample's individual shape, and more of its damage.
         default: 1.0
+      c_rough:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          c of the rough restoration that feeds the clustering; null uses `c`. A smaller value
+          keeps what the group shares and less of each sample's damage, so damaged samples do
+          not cluster apart.
+        default: null
       tol:
         type: number
         exclusiveMinimum: 0

@@ -43,7 +43,8 @@ def test_mesh_template_is_remeshed_near_the_asked_resolution():
     from scipy.spatial import cKDTree
 
     nn = cKDTree(sampled.points).query(sampled.points, k=2)[0][:, 1]
-    assert nn.std() / nn.mean() < 0.35
+    q25, q50, q75 = np.percentile(nn, [25, 50, 75])
+    assert q25 > 0.6 * q50 and q75 < 1.4 * q50
 
 
 def test_roi_crop_box_and_sphere(rng):

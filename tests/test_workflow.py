@@ -36,6 +36,11 @@ def snakemake(workdir, *args, check=True):
     return proc
 
 
+def grey(path):
+    with Image.open(path) as image:
+        return np.array(image.convert("L"))
+
+
 def write_scenario(workdir, rows, config):
     workdir.mkdir(parents=True, exist_ok=True)
     sheet = workdir / "samples.tsv"
@@ -72,15 +77,15 @@ def test_2d_run_writes_every_output(butterfly_run):
         arrays = np.load(res / "restored" / f"{sample}.npz", allow_pickle=False)
         assert contour.points.shape == (160, 2) == arrays["points"].shape
         assert np.all((arrays["confidence"] >= 0) & (arrays["confidence"] <= 1))
-        image = np.array(Image.open(res / "restored" / f"{sample}.png"))
-        assert image.shape == np.array(Image.open(path)).shape  # the input image's size
+        image = grey(res / "restored" / f"{sample}.png")
+        assert image.shape == grey(path).shape  # the input image's size
         # The restored silhouette covers most of the input's foreground.
-        original = np.array(Image.open(path).convert("L")) > 127
+        original = grey(path) > 127
         overlap = (image > 0)[original].mean()
         assert overlap > 0.85
-    for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png"]:
-        img = Image.open(res / "figures" / fig)
-        assert img.size[0] > 200 and np.asarray(img.convert("L")).std() > 5
+    for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png", "confidence/b3.png"]:
+        img = grey(res / "figures" / fig)
+        assert img.shape[1] > 200 and img.std() > 5
 
 
 def test_2d_damaged_butterfly_is_restored_closer_to_its_original(butterfly_run):
@@ -121,16 +126,19 @@ def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run
     assert "template" not in rules
 
 
-def test_3d_faces_run_restores_damaged_face(tmp_path):
-    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
-    config = """
+FACES_CONFIG = """
 resolution: {low: 300, high: 900}
 align: {estimate_scale: true}
 match: {max_points: 600, max_iter: 60}
+restore: {c: 2.0, c_rough: 1.0}
 cluster: {n_clusters: 1, min_cluster_size: 4}
 damage: {samples: [f36], fraction: 0.15, mode: cut}
 """
-    write_scenario(tmp_path, rows, config)
+
+
+def test_3d_faces_run_restores_damaged_face(tmp_path):
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
+    write_scenario(tmp_path, rows, FACES_CONFIG)
     snakemake(tmp_path)
     res = tmp_path / "results"
     mesh = read_shape(res / "restored" / "f36.ply")
@@ -140,6 +148,7 @@ damage: {samples: [f36], fraction: 0.15, mode: cut}
     row = table.set_index("sample").loc["f36"]
     assert row["missing_fraction"] > 0.05
     assert row["after_missing"] < 0.5 * row["before_missing"]
+    assert row["symmetric_after"] < row["symmetric_before"]
     # Restored shapes come back in the input coordinates (mm), not the normalised frame.
     original = read_shape(FACES / "f36.ply").points
     assert np.abs(mesh.points.mean(0) - original.mean(0)).max() < 10
@@ -147,16 +156,22 @@ damage: {samples: [f36], fraction: 0.15, mode: cut}
 
 
 def test_flagged_sample_is_named_and_the_run_goes_on(tmp_path):
-    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 7)]
-    config = BUTTERFLY_CONFIG.replace("fraction: 0.12", "fraction: 0.3") + (
-        "restore: {max_missing_fraction: 0.1}\n"
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
+    config = FACES_CONFIG.replace("fraction: 0.15", "fraction: 0.35").replace(
+        "restore: {c: 2.0, c_rough: 1.0}",
+        "restore: {c: 2.0, c_rough: 1.0, max_missing_fraction: 0.2}",
     )
     write_scenario(tmp_path, rows, config)
     proc = snakemake(tmp_path)
     summary = pd.read_csv(tmp_path / "results" / "summary.tsv", sep="\t").set_index("sample")
-    assert summary.loc["b3", "flagged"] and not summary.drop("b3")["flagged"].any()
-    assert "b3" in proc.stderr and "max_missing_fraction" in proc.stderr
-    assert (tmp_path / "results" / "restored" / "b3.csv").exists()
+    assert summary.loc["f36", "missing_fraction"] > 0.2
+    assert summary.loc["f36", "flagged"] and not summary.drop("f36")["flagged"].any()
+    assert "f36" in proc.stderr and "max_missing_fraction" in proc.stderr
+    restored = np.load(tmp_path / "results" / "restored" / "f36.npz", allow_pickle=False)
+    assert np.all(np.isfinite(restored["points"]))
+    table = pd.read_csv(tmp_path / "results" / "evaluation" / "restoration_error.tsv", sep="\t")
+    row = table.set_index("sample").loc["f36"]
+    assert row["symmetric_after"] < row["symmetric_before"]
 
 
 def bad_file_scenario(tmp_path, name, writer, suffix, template):

@@ -129,7 +129,8 @@ def resample_contour(points: np.ndarray, n_points: int) -> np.ndarray:
 def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> SampledTemplate:
     """Isotropic remeshing of a triangle mesh to about ``n_points`` evenly spread vertices.
 
-    Uses pymeshlab's explicit isotropic remeshing with the target edge length that a mesh of
+    Uses pymeshlab's quadric decimation (when the input is finer than the target) and then
+    its explicit isotropic remeshing with the target edge length that a mesh of
     equilateral triangles of the same area and ``n_points`` vertices would have, corrected once
     by the count of the first pass. The result has ``n_points`` vertices to within a few
     percent (boundaries make the count inexact); every vertex lies on the input surface.
@@ -159,6 +160,12 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Samp
     for _ in range(3):
         ms = pymeshlab.MeshSet()
         ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+        if len(faces) > 2 * n_points:
+            # Isotropic remeshing keeps boundary vertices at their input spacing; a quadric
+            # decimation towards the target first coarsens the boundary too.
+            ms.meshing_decimation_quadric_edge_collapse(
+                targetfacenum=2 * n_points, preserveboundary=False, preservetopology=True
+            )
         ms.meshing_isotropic_explicit_remeshing(iterations=6, targetlen=pymeshlab.PureValue(edge))
         ms.meshing_remove_unreferenced_vertices()
         mesh = ms.current_mesh()
