@@ -67,3 +67,21 @@ def test_unknown_template_and_damage_ids(tmp_path):
         SampleSheet.from_tsv(path, schema=SCHEMA, damaged=["zz"])
     with pytest.raises(SheetError, match="file not found"):
         SampleSheet.from_tsv(tmp_path / "none.tsv")
+
+
+def test_point_cloud_template_in_a_group_of_meshes_is_rejected(tmp_path):
+    from intrashape.io import read_shape, write_mesh
+
+    cloud = tmp_path / "cloud.ply"
+    write_mesh(cloud, read_shape(FACES / "f18.ply").points[::2])
+    path = write_sheet(tmp_path, [("cloud", cloud)] + face_rows(4))
+    with pytest.raises(SheetError, match=r"template 'cloud'.*no faces.*holds meshes"):
+        SampleSheet.from_tsv(path, schema=SCHEMA, template="cloud")
+    # a group of point clouds may have a point-cloud template
+    clouds = []
+    for k, (_, mesh) in enumerate(face_rows(4)):
+        out = tmp_path / f"c{k}.xyz"
+        out.write_text("\n".join(" ".join(map(str, p)) for p in read_shape(mesh).points))
+        clouds.append((f"c{k}", out))
+    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, clouds), schema=SCHEMA)
+    assert sheet.template == "c0"

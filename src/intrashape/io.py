@@ -41,6 +41,7 @@ __all__ = [
     "Shape",
     "read_shape",
     "count_points",
+    "has_faces",
     "write_mesh",
     "write_contour_csv",
     "write_silhouette",
@@ -689,6 +690,37 @@ def count_points(path: str | os.PathLike) -> int:
         raise _fail(
             src, f"unreadable or corrupt {ext[1:].upper()} file ({type(exc).__name__}: {exc})"
         ) from exc
+
+
+def has_faces(path: str | os.PathLike) -> bool:
+    """Whether a shape file holds triangles, read cheaply from its header or face lines.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Any file :func:`read_shape` accepts.
+
+    Returns
+    -------
+    bool
+        PLY and OFF: a non-zero face count in the header; OBJ: at least one ``f`` line; STL:
+        always; images, CSV contours and XYZ point clouds: never.
+
+    Raises
+    ------
+    ShapeError
+        As :func:`count_points`.
+    """
+    p, ext = _existing_file(path)
+    src = os.fspath(path)
+    if ext == ".ply":
+        return _ply_header(p, src).get("face", 0) > 0
+    if ext == ".off":
+        return _off_counts(_off_lines(p), src)[1] > 0
+    if ext == ".obj":
+        with open(p, encoding="utf-8", errors="replace") as f:
+            return any(line.startswith("f ") for line in f)
+    return ext == ".stl"
 
 
 # --------------------------------------------------------------------------------------------

@@ -41,8 +41,7 @@ def point_confidence(
     observed = np.asarray(observed, dtype=bool)
     if E.ndim != 2 or observed.shape != (E.shape[0],):
         raise ValueError(
-            f"E must be (n_points, dim) and observed (n_points,), got {E.shape}, "
-            f"{observed.shape}"
+            f"E must be (n_points, dim) and observed (n_points,), got {E.shape}, {observed.shape}"
         )
     if not 0 <= low < high:
         raise ValueError(f"need 0 <= low < high, got {low}, {high}")

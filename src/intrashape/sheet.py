@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from intrashape.io import count_points
+from intrashape.io import count_points, has_faces
 from intrashape.template import choose_template
 
 #: Extensions by dimension, and the format a damaged copy is written in.
@@ -174,7 +174,24 @@ class SampleSheet:
             raise SheetError(f"config template: {template!r} is scheduled for damage")
         else:
             sheet.template = template
+        sheet._check_template_faces(path)
         return sheet
+
+    def _check_template_faces(self, sheet_path) -> None:
+        """A group of meshes needs a mesh template: restorations take its triangles."""
+        if self.dim != 3:
+            return
+        template_file = self.original_path(self.template)
+        if has_faces(template_file):
+            return
+        meshes = [s for s, p in zip(self.ids, self.table["path"], strict=True) if has_faces(p)]
+        if meshes:
+            raise SheetError(
+                f"sample sheet {sheet_path}: template {self.template!r}: file {template_file} "
+                f"is a point cloud with no faces, but the group holds meshes (e.g. "
+                f"{meshes[0]!r}); restored meshes are exported with the template's triangles, "
+                f"so choose a mesh as `template`"
+            )
 
     def _row(self, sample):
         return self.table.loc[self.table["sample"] == sample].iloc[0]
