@@ -60,6 +60,20 @@ def original_input(wildcards):
     return SHEET.original_path(wildcards.sample)
 
 
+def landmark_files(wildcards):
+    """The sample's and the template's landmark files, when MLS can use both."""
+    if config["match"]["method"] != "mls":
+        return {}
+    sample, template = SHEET.landmarks(wildcards.sample), SHEET.landmarks(TEMPLATE)
+    if not (sample and template):
+        return {}
+    return {
+        "landmarks": sample,
+        "template_landmarks": template,
+        "template_normalized": f"results/normalized/{TEMPLATE}.npz",
+    }
+
+
 def sample_scale(wildcards):
     return SHEET.scale(wildcards.sample)
 

@@ -30,10 +30,11 @@ rule align:
 
 rule match:
     input:
+        unpack(landmark_files),
         aligned="results/aligned/{sample}.npz",
         sample="results/normalized/{sample}.npz",
         template="results/template/template.npz",
-        code=code("io", "deform", "correspond", "evaluate"),
+        code=code("io", "deform", "geodesic", "correspond", "evaluate"),
     output:
         "results/matched/{sample}.npz",
     log:

@@ -28,3 +28,9 @@ properties:
     type: number
     exclusiveMinimum: 0
     description: Manual override of the Eq. (8) RMS scale, in input units.
+  landmarks:
+    type: string
+    description: >-
+      CSV of manually picked landmarks (header x,y or x,y,z; row k the same point on every
+      sample), relative to the sheet's folder or absolute. With `match.method: mls`, a sample
+      and the template that both have landmarks use them as the control points of Eq. (9).

@@ -6,8 +6,9 @@ import numpy as np
 
 from intrashape.correspond import grow_null_region, match_points, substitute_null_points
 from intrashape.deform import fit_deformation
-from intrashape.io import load_npz, save_npz
+from intrashape.io import load_npz, read_landmarks, save_npz
 from intrashape.logs import rule_logger
+from intrashape.normalize import Similarity
 
 if TYPE_CHECKING:
     from snakemake.script import snakemake
@@ -20,11 +21,38 @@ faces = load_npz(snakemake.input.sample, required=("faces",))["faces"]
 tpl = load_npz(snakemake.input.template, required=("points", "low_points", "high_points"))
 tpl_faces = load_npz(snakemake.input.template, required=("faces",))["faces"]
 options = params.deform if params.method == "cpd" else {}
+landmarks = None
+if "landmarks" in snakemake.input.keys():
+    # Control points of Eq. (9): the template's and the sample's landmarks, both carried into
+    # the normalised template frame by their own normalisation (and the sample's alignment).
+    dim = target.shape[1]
+    to_template = Similarity.from_matrix(
+        load_npz(snakemake.input.aligned, required=("to_template",))["to_template"]
+    ).compose(
+        Similarity.from_matrix(
+            load_npz(snakemake.input.sample, required=("to_normalized",))["to_normalized"]
+        )
+    )
+    template_norm = Similarity.from_matrix(
+        load_npz(snakemake.input.template_normalized, required=("to_normalized",))[
+            "to_normalized"
+        ]
+    )
+    p = template_norm.apply(read_landmarks(snakemake.input.template_landmarks, dim))
+    q = to_template.apply(read_landmarks(snakemake.input.landmarks, dim))
+    if len(p) != len(q):
+        raise SystemExit(
+            f"sample {sample!r}: {snakemake.input.landmarks} has {len(q)} landmarks but the "
+            f"template's {snakemake.input.template_landmarks} has {len(p)}"
+        )
+    landmarks = (p, q)
+    log.info("sample %s: MLS with %d landmarks as control points", sample, len(p))
 deformation = fit_deformation(
     params.method,
     tpl["points"],
     target,
     source_faces=tpl_faces if len(tpl_faces) else None,
+    landmarks=landmarks,
     seed=params.seed,
     **options,
 )

@@ -85,3 +85,25 @@ def test_point_cloud_template_in_a_group_of_meshes_is_rejected(tmp_path):
         clouds.append((f"c{k}", out))
     sheet = SampleSheet.from_tsv(write_sheet(tmp_path, clouds), schema=SCHEMA)
     assert sheet.template == "c0"
+
+
+def test_landmark_column_is_resolved_and_checked(tmp_path):
+    from intrashape.io import ShapeError, read_landmarks
+
+    marks = tmp_path / "a.csv"
+    marks.write_text("x,y,z\n0,0,0\n1,0,0\n0,1,0\n0,0,1\n")
+    rows = [(s, p, "a.csv") for s, p in face_rows(4)]
+    sheet = SampleSheet.from_tsv(
+        write_sheet(tmp_path, rows, "sample\tpath\tlandmarks"), schema=SCHEMA
+    )
+    assert sheet.landmarks("f18") == str(marks)
+    assert read_landmarks(marks, 3).shape == (4, 3)
+    rows[1] = (rows[1][0], rows[1][1], "gone.csv")
+    with pytest.raises(SheetError, match=r"sample 'f26': landmark file .*gone.csv not found"):
+        SampleSheet.from_tsv(write_sheet(tmp_path, rows, "sample\tpath\tlandmarks"))
+    marks.write_text("x,y\n0,0\n1,0\n0,1\n")
+    with pytest.raises(ShapeError, match="header x,y,z"):
+        read_landmarks(marks, 3)
+    marks.write_text("x,y,z\n0,0,nan\n1,0,0\n0,1,0\n0,0,1\n")
+    with pytest.raises(ShapeError, match="NaN"):
+        read_landmarks(marks, 3)

@@ -235,3 +235,55 @@ def test_too_few_samples_fails_at_dag_build(tmp_path):
     write_scenario(tmp_path, rows, "")
     proc = snakemake(tmp_path, "-n", check=False)
     assert proc.returncode != 0 and "at least 4" in proc.stdout + proc.stderr
+
+
+def landmark_scenario(workdir, faces, picks, reverse=()):
+    workdir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for path in faces:
+        marks = workdir / f"{path.stem}.landmarks.csv"
+        pts = read_shape(path).points[picks]
+        if path.stem in reverse:
+            pts = pts[::-1]  # wrong picks: row k is no longer the same point
+        marks.write_text("x,y,z\n" + "".join(f"{a},{b},{c}\n" for a, b, c in pts))
+        rows.append((path.stem, path, marks))
+    (workdir / "samples.tsv").write_text(
+        "sample\tpath\tlandmarks\n" + "".join(f"{s}\t{p}\t{m}\n" for s, p, m in rows)
+    )
+    (workdir / "config.yaml").write_text(
+        f"samples: {workdir / 'samples.tsv'}\nresolution: {{low: 200, high: 600}}\n"
+        "match: {method: mls}\n"
+    )
+    snakemake(workdir, *[f"results/matched/{p.stem}.npz" for p in faces])
+
+
+def homologous_error(workdir, sample):
+    """Median distance of each template point's match to its true homologous point."""
+    from scipy.spatial import cKDTree
+
+    from intrashape.normalize import Similarity
+
+    res = workdir / "results"
+    tpl = np.load(res / "template" / "template.npz", allow_pickle=False)
+    vertex = cKDTree(tpl["points"]).query(tpl["high_points"])[1]
+    matched = np.load(res / "matched" / f"{sample}.npz", allow_pickle=False)
+    norm = np.load(res / "normalized" / f"{sample}.npz", allow_pickle=False)
+    aligned = np.load(res / "aligned" / f"{sample}.npz", allow_pickle=False)
+    to_template = Similarity.from_matrix(aligned["to_template"]).compose(
+        Similarity.from_matrix(norm["to_normalized"])
+    )
+    truth = to_template.apply(read_shape(FACES / f"{sample}.ply").points)[vertex]
+    return float(np.median(np.linalg.norm(matched["high_points"] - truth, axis=1)))
+
+
+def test_mls_uses_sheet_landmarks_as_control_points(tmp_path):
+    faces = sorted(FACES.glob("*.ply"))[:5]
+    picks = np.random.default_rng(0).choice(5355, size=40, replace=False)
+    landmark_scenario(tmp_path / "right", faces, picks)
+    log = (tmp_path / "right" / "results" / "logs" / "match" / "f36.log").read_text()
+    assert "MLS with 40 landmarks" in log
+    right = homologous_error(tmp_path / "right", "f36")
+    assert right < 0.03  # RMS-radius units
+    # The landmarks really drive the deformation: wrong picks give wrong correspondences.
+    landmark_scenario(tmp_path / "wrong", faces, picks, reverse=("f36",))
+    assert homologous_error(tmp_path / "wrong", "f36") > 3 * right

@@ -42,6 +42,7 @@ __all__ = [
     "read_shape",
     "count_points",
     "has_faces",
+    "read_landmarks",
     "write_mesh",
     "write_contour_csv",
     "write_silhouette",
@@ -690,6 +691,47 @@ def count_points(path: str | os.PathLike) -> int:
         raise _fail(
             src, f"unreadable or corrupt {ext[1:].upper()} file ({type(exc).__name__}: {exc})"
         ) from exc
+
+
+def read_landmarks(path: str | os.PathLike, dim: int) -> np.ndarray:
+    """Read manually picked landmarks: a CSV with header ``x,y`` (2D) or ``x,y,z`` (3D).
+
+    Row k of every sample's file must be the same anatomical point (the paper's manual control
+    points of Eq. 9), in the sample's own input coordinates.
+
+    Parameters
+    ----------
+    path : str or path-like
+    dim : int
+        2 or 3.
+
+    Returns
+    -------
+    (n_landmarks, dim) float array
+
+    Raises
+    ------
+    ShapeError
+        Missing or unreadable file, a header that is not exactly the coordinate names, fewer
+        than dim + 1 rows, or NaN/infinite values.
+    """
+    names = ["x", "y", "z"][:dim]
+    p = Path(os.fspath(path))
+    if not p.is_file():
+        raise _fail(path, "landmark file not found")
+    with open(p, newline="", encoding="utf-8-sig") as f:
+        rows = [row for row in csv.reader(f) if any(c.strip() for c in row)]
+    if not rows or [c.strip().lower() for c in rows[0]] != names:
+        raise _fail(path, f"landmark CSV needs the header {','.join(names)}")
+    try:
+        values = np.array([[float(c) for c in row] for row in rows[1:]], dtype=np.float64)
+    except ValueError as exc:
+        raise _fail(path, f"unreadable landmark CSV ({exc})") from exc
+    if values.ndim != 2 or values.shape[1] != dim or len(values) < dim + 1:
+        raise _fail(path, f"landmark CSV needs at least {dim + 1} rows of {dim} values")
+    if not np.all(np.isfinite(values)):
+        raise _fail(path, "landmarks contain NaN or infinite coordinates")
+    return values
 
 
 def has_faces(path: str | os.PathLike) -> bool:

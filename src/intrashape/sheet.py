@@ -25,7 +25,7 @@ EXTENSIONS_2D = {
     ".csv": "csv",
 }
 EXTENSIONS_3D = {".ply": "ply", ".obj": "ply", ".stl": "ply", ".off": "ply", ".xyz": "ply"}
-COLUMNS = ("sample", "path", "group", "x", "y", "label", "scale")
+COLUMNS = ("sample", "path", "group", "x", "y", "label", "scale", "landmarks")
 MIN_SAMPLES = 4
 
 
@@ -93,7 +93,7 @@ class SampleSheet:
             table = pd.read_csv(
                 path,
                 sep="\t",
-                dtype={"sample": str, "path": str, "group": str, "label": str},
+                dtype={"sample": str, "path": str, "group": str, "label": str, "landmarks": str},
                 comment="#",
             )
         except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as err:
@@ -153,6 +153,19 @@ class SampleSheet:
                 f"group of one dimension"
             )
         table = table.assign(path=absolute)
+        if "landmarks" in table.columns:
+            marks = []
+            for sample, file in zip(table["sample"], table["landmarks"], strict=True):
+                if pd.isnull(file) or not str(file).strip():
+                    marks.append("")
+                    continue
+                full = Path(file) if Path(file).is_absolute() else base / file
+                if not full.is_file():
+                    raise SheetError(
+                        f"sample sheet {path}: sample {sample!r}: landmark file {full} not found"
+                    )
+                marks.append(str(full))
+            table = table.assign(landmarks=marks)
         ids = table["sample"].tolist()
         missing = [s for s in damaged if s not in ids]
         if missing:
@@ -210,6 +223,12 @@ class SampleSheet:
         if sample in self.damaged:
             return f"results/damaged/{sample}.{self.damaged_format(sample)}"
         return self.original_path(sample)
+
+    def landmarks(self, sample) -> str:
+        """The sample's landmark file, or "" when it has none."""
+        if "landmarks" not in self.table.columns:
+            return ""
+        return self._row(sample)["landmarks"]
 
     def scale(self, sample) -> float | None:
         """Manual Eq. (8) scale override, or None."""
