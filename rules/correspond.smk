@@ -21,6 +21,7 @@ rule align:
         runtime=20,
     params:
         estimate_scale=config["align"]["estimate_scale"],
+        symmetry=config["align"]["symmetry"],
         trim=config["align"]["trim"],
         max_iter=config["align"]["max_iter"],
         seed=config["seed"],

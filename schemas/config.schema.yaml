@@ -76,6 +76,13 @@ properties:
         type: boolean
         description: Also refine the scale during ICP (corrects the RMS scale of damaged samples).
         default: false
+      symmetry:
+        type: boolean
+        description: >-
+          Reflection-symmetry assistance (Sec. 3.2.1): detect each shape's symmetry plane (or
+          axis) by mirror registration and add ICP starts that map the sample's plane onto the
+          template's. For bilaterally symmetric objects such as faces.
+        default: false
       trim:
         type: number
         exclusiveMinimum: 0

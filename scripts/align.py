@@ -22,6 +22,7 @@ result = align_rigid(
     estimate_scale=params.estimate_scale,
     trim=params.trim,
     max_iter=params.max_iter,
+    symmetry=params.symmetry,
     seed=params.seed,
 )
 (log.info if result else log.warning)("sample %s: %s", sample, result.message)

@@ -58,3 +58,35 @@ def test_alignment_rejects_bad_input(face):
         align_rigid(np.full((10, 3), np.nan), face)
     with pytest.raises(ValueError, match="trim"):
         align_rigid(face, face, trim=0)
+
+
+def test_reflection_symmetry_plane_of_a_mirror_symmetric_shape(rng):
+    from intrashape.align import reflection_symmetry
+
+    half = rng.normal(size=(400, 3)) * [1.0, 0.6, 0.3]
+    half[:, 0] = np.abs(half[:, 0]) + 0.05
+    shape = np.vstack([half, half * [-1, 1, 1]])  # symmetric about x = 0
+    motion = Similarity(random_rotation(rng), 1.0, np.array([0.3, -0.2, 0.5]))
+    plane = reflection_symmetry(motion.apply(shape))
+    truth_normal = motion.rotation @ np.array([1.0, 0.0, 0.0])
+    assert abs(abs(plane.normal @ truth_normal) - 1) < 1e-3
+    moved = motion.apply(shape)
+    assert np.allclose(np.sort(plane.reflect(moved), 0), np.sort(moved, 0), atol=0.05)
+
+
+def test_symmetry_assisted_alignment_of_a_face(face, rng):
+    motion = Similarity(random_rotation(rng), 1.0, rng.normal(size=3) * 0.1)
+    moved = motion.apply(face)
+    result = align_rigid(moved, face, symmetry=True, seed=0)
+    assert result and result.n_starts > 29
+    composed = result.transform.compose(motion)
+    assert rotation_angle(composed.rotation) < 0.5
+
+
+def test_face_symmetry_plane_is_the_sagittal_plane(face):
+    from intrashape.align import reflection_symmetry
+
+    plane = reflection_symmetry(face)
+    # The composites are in a frontal pose: x runs left-right, so the plane is x = const.
+    assert abs(plane.normal[0]) > np.cos(np.radians(2))
+    assert plane.rms < 0.05

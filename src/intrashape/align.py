@@ -150,6 +150,126 @@ def _icp(moving, tree, fixed, init, *, max_iter, trim, estimate_scale, tol, scal
     return transform, rms, max_iter, False
 
 
+@dataclass(frozen=True)
+class SymmetryPlane:
+    """Reflection symmetry of a shape: the plane (3D) or axis (2D) ``normal . x = offset``.
+
+    Attributes
+    ----------
+    normal : (dim,) float array
+        Unit normal of the plane (3D) or of the axis (2D).
+    offset : float
+    rms : float
+        Trimmed RMS distance between the reflected shape and the shape: how symmetric it is,
+        in the shape's units.
+    """
+
+    normal: np.ndarray
+    offset: float
+    rms: float
+
+    def reflect(self, points: np.ndarray) -> np.ndarray:
+        """Mirror ``points`` (n, dim) across the plane."""
+        side = points @ self.normal - self.offset
+        return points - 2.0 * side[:, None] * self.normal
+
+
+def reflection_symmetry(
+    points: np.ndarray, *, trim: float = 0.9, max_points: int = 2000, seed: int = 0
+) -> SymmetryPlane:
+    """Detect the dominant reflection symmetry of a shape by mirror registration.
+
+    The shape is mirrored across each plane through its centroid normal to a principal axis
+    and the mirror image is registered back onto the shape by multi-start trimmed ICP. The
+    composite x -> R M x + t is then itself a reflection, ``I - 2 n n^T`` with
+    ``t = 2 d n``, whose plane is the symmetry plane; the candidate with the smallest residual
+    wins. This is the registration-based detector in the spirit of the paper's reference [47]
+    (Sec. 3.2.1), which uses the plane to help the rigid alignment of faces.
+
+    Parameters
+    ----------
+    points : (n, dim) float array, dim 2 or 3
+    trim : float
+        Fraction of closest pairs kept by ICP (damaged shapes are not symmetric everywhere).
+    max_points : int
+        Seeded subsample size.
+    seed : int
+
+    Returns
+    -------
+    SymmetryPlane
+    """
+    points = np.asarray(points, dtype=float)
+    rng = np.random.default_rng(seed)
+    sub = points[rng.permutation(len(points))[:max_points]]
+    tree = cKDTree(sub)
+    centre = sub.mean(axis=0)
+    axes = np.linalg.eigh(np.cov((sub - centre).T))[1]
+    best = None
+    for k in range(sub.shape[1]):
+        normal = axes[:, k]
+        mirror = np.eye(sub.shape[1]) - 2.0 * np.outer(normal, normal)
+        mirrored = (sub - centre) @ mirror.T + centre
+        start = Similarity(np.eye(sub.shape[1]), 1.0, np.zeros(sub.shape[1]))
+        transform, rms, _, _ = _icp(
+            mirrored,
+            tree,
+            sub,
+            start,
+            max_iter=60,
+            trim=trim,
+            estimate_scale=False,
+            tol=1e-7,
+            scale_bounds=(1.0, 1.0),
+        )
+        # Composite linear part R M (a reflection) and translation: x -> R M x + t.
+        linear = transform.rotation @ mirror
+        shift = transform.apply(centre[None] - centre @ mirror.T)[0]
+        values, vectors = np.linalg.eigh(0.5 * (linear + linear.T))
+        n = vectors[:, np.argmin(values)]
+        offset = float(n @ shift) / 2.0
+        if best is None or rms < best.rms:
+            best = SymmetryPlane(n / np.linalg.norm(n), offset, rms)
+    return best
+
+
+def symmetry_starts(moving: np.ndarray, fixed: np.ndarray, *, seed: int = 0) -> list[Similarity]:
+    """ICP starts that map the sample's symmetry plane onto the template's.
+
+    The normals are matched (with both signs) and the in-plane principal axes with their sign
+    ambiguities, so the remaining search is small and mirror-consistent.
+
+    Parameters
+    ----------
+    moving, fixed : (n, dim) float arrays
+
+    Returns
+    -------
+    list of Similarity
+    """
+    dim = moving.shape[1]
+
+    def frames(points):
+        plane = reflection_symmetry(points, seed=seed)
+        centre = points.mean(axis=0)
+        centre = centre - (centre @ plane.normal - plane.offset) * plane.normal
+        flat = points - centre
+        flat = flat - np.outer(flat @ plane.normal, plane.normal)
+        axes = np.linalg.eigh(np.cov(flat.T))[1][:, ::-1][:, : dim - 1]
+        return plane.normal, axes, centre
+
+    n_m, a_m, c_m = frames(moving)
+    n_f, a_f, c_f = frames(fixed)
+    starts = []
+    for signs in itertools.product((1.0, -1.0), repeat=dim):
+        frame_m = np.column_stack([a_m, n_m])
+        frame_f = np.column_stack([a_f, n_f]) * np.array(signs)
+        rotation = frame_f @ frame_m.T
+        if np.linalg.det(rotation) > 0:
+            starts.append(Similarity(rotation, 1.0, c_f - c_m @ rotation.T))
+    return starts
+
+
 def align_rigid(
     moving: np.ndarray,
     fixed: np.ndarray,
@@ -160,6 +280,7 @@ def align_rigid(
     max_points: int = 3000,
     tol: float = 1e-6,
     scale_bounds: tuple[float, float] = (0.67, 1.5),
+    symmetry: bool = False,
     seed: int = 0,
 ) -> Alignment:
     """Rigidly align ``moving`` (a sample) to ``fixed`` (the template) by multi-start ICP.
@@ -189,6 +310,9 @@ def align_rigid(
         Relative decrease of the trimmed RMS below which ICP has converged.
     scale_bounds : (float, float)
         Allowed scale range when ``estimate_scale``.
+    symmetry : bool
+        Add starts that map the sample's reflection-symmetry plane onto the template's
+        (:func:`symmetry_starts`), the paper's symmetry assistance for faces (Sec. 3.2.1).
     seed : int
         Seed of the subsampling.
 
@@ -225,6 +349,8 @@ def align_rigid(
     # shrink the sample into a part of the template. The scale is refined last, if asked.
     rigid = dict(trim=trim, estimate_scale=False, tol=tol, scale_bounds=scale_bounds)
     starts = principal_axis_starts(moving, fixed)
+    if symmetry:
+        starts += symmetry_starts(moving, fixed, seed=seed)
     trials = [_icp(sub_m, tree_sub, sub_f, s, max_iter=15, **rigid) for s in starts]
     best = min(trials, key=lambda trial: trial[1])[0]
     tree = cKDTree(fixed)
