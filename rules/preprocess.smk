@@ -27,7 +27,7 @@ rule damage:
 rule normalize:
     input:
         shape=shape_input,
-        code=code("io", "normalize"),
+        code=code("io", "normalize", "template"),
     output:
         "results/normalized/{sample}.npz",
     log:
@@ -40,6 +40,7 @@ rule normalize:
         runtime=10,
     params:
         scale=sample_scale,
+        max_points=config["resolution"]["sample_max"],
     script:
         "../scripts/normalize.py"
 

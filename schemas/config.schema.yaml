@@ -66,6 +66,14 @@ properties:
         minimum: 10
         description: Points of the high-resolution template (refinement and export); the paper uses 10,000.
         default: 10000
+      sample_max:
+        type: integer
+        minimum: 100
+        description: >-
+          Samples with more points are reduced to about this many (quadric decimation for
+          meshes, seeded random subsampling for point clouds) after Eq. (8) and before
+          alignment and matching; the paper's scans have about 500,000 points.
+        default: 100000
   align:
     type: object
     description: Multi-start rigid ICP of each sample to the template (Sec. 3.2.1).

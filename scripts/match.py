@@ -34,9 +34,7 @@ if "landmarks" in snakemake.input.keys():
         )
     )
     template_norm = Similarity.from_matrix(
-        load_npz(snakemake.input.template_normalized, required=("to_normalized",))[
-            "to_normalized"
-        ]
+        load_npz(snakemake.input.template_normalized, required=("to_normalized",))["to_normalized"]
     )
     p = template_norm.apply(read_landmarks(snakemake.input.template_landmarks, dim))
     q = to_template.apply(read_landmarks(snakemake.input.landmarks, dim))

@@ -61,3 +61,27 @@ def test_farthest_point_sampling_spreads_points(rng):
     pts = np.vstack([rng.normal(size=(900, 2)) * 0.01, rng.uniform(-1, 1, size=(100, 2))])
     idx = farthest_point_sample(pts, 50, 0)
     assert len(set(idx)) == 50 and np.sum(idx < 900) <= 3  # not fooled by the dense blob
+
+
+def test_large_scans_are_reduced_without_leaving_the_surface():
+    import pymeshlab
+
+    from intrashape.evaluate import distance_to_shape
+    from intrashape.template import reduce_shape
+
+    face = read_shape(FACES / "f18.ply")
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=face.points, face_matrix=face.faces))
+    ms.meshing_surface_subdivision_midpoint(iterations=1)
+    dense = ms.current_mesh()
+    points, faces = dense.vertex_matrix(), dense.face_matrix()
+    assert len(points) > 14000
+    small = reduce_shape(points, faces, 5000)
+    assert 4000 < len(small.points) <= 5600 and small.faces.max() < len(small.points)
+    dist = distance_to_shape(small.points, face.points, face.faces)
+    assert np.percentile(dist, 99) < 0.5  # mm, on a face of about 170 x 224 mm
+    cloud = reduce_shape(points, None, 3000, seed=1)
+    assert len(cloud.points) == 3000 and cloud.faces is None
+    assert np.array_equal(cloud.points, reduce_shape(points, None, 3000, seed=1).points)
+    same = reduce_shape(face.points, face.faces, 10000)
+    assert same.points is face.points or np.array_equal(same.points, face.points)

@@ -203,6 +203,52 @@ def farthest_point_sample(points: np.ndarray, n_points: int, rng) -> np.ndarray:
     return chosen
 
 
+def reduce_shape(
+    points: np.ndarray, faces: np.ndarray | None, max_points: int, *, seed: int = 0
+) -> SampledTemplate:
+    """Reduce a large scan to at most about ``max_points`` points before alignment and matching.
+
+    Meshes are simplified by pymeshlab's quadric edge collapse (boundaries and topology kept),
+    which keeps the surface within a small fraction of an edge length of the input, so the
+    nearest-point search of Algorithm 1 on the triangles loses little; point clouds without
+    faces are subsampled uniformly at random (seeded). Shapes already small enough are
+    returned unchanged.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    faces : (n_faces, 3) int array or None
+    max_points : int
+    seed : int
+
+    Returns
+    -------
+    SampledTemplate
+        The reduced points and faces.
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) <= max_points:
+        return SampledTemplate(points, faces)
+    if faces is not None and len(faces) and points.shape[1] == 3:
+        import pymeshlab
+
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+        ms.meshing_decimation_quadric_edge_collapse(
+            targetfacenum=2 * max_points,
+            preserveboundary=True,
+            preservetopology=True,
+            planarquadric=True,
+        )
+        ms.meshing_remove_unreferenced_vertices()
+        mesh = ms.current_mesh()
+        return SampledTemplate(
+            mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64)
+        )
+    keep = np.sort(np.random.default_rng(seed).permutation(len(points))[:max_points])
+    return SampledTemplate(points[keep], None)
+
+
 def sample_template(
     points: np.ndarray,
     faces: np.ndarray | None,
