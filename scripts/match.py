@@ -16,22 +16,20 @@ if TYPE_CHECKING:
 sample = snakemake.wildcards.sample
 params = snakemake.params
 log = rule_logger(snakemake.log[0], f"match[{sample}]")
-target = load_npz(snakemake.input.aligned, required=("points",))["points"]
-faces = load_npz(snakemake.input.sample, required=("faces",))["faces"]
-tpl = load_npz(snakemake.input.template, required=("points", "low_points", "high_points"))
-tpl_faces = load_npz(snakemake.input.template, required=("faces",))["faces"]
+aligned = load_npz(snakemake.input.aligned, required=("points", "to_template"))
+normalized = load_npz(snakemake.input.sample, required=("faces", "to_normalized"))
+target = aligned["points"]
+faces = normalized["faces"]
+tpl = load_npz(snakemake.input.template, required=("points", "faces", "low_points", "high_points"))
+tpl_faces = tpl["faces"]
 options = params.deform if params.method == "cpd" else {}
 landmarks = None
 if "landmarks" in snakemake.input.keys():
     # Control points of Eq. (9): the template's and the sample's landmarks, both carried into
     # the normalised template frame by their own normalisation (and the sample's alignment).
     dim = target.shape[1]
-    to_template = Similarity.from_matrix(
-        load_npz(snakemake.input.aligned, required=("to_template",))["to_template"]
-    ).compose(
-        Similarity.from_matrix(
-            load_npz(snakemake.input.sample, required=("to_normalized",))["to_normalized"]
-        )
+    to_template = Similarity.from_matrix(aligned["to_template"]).compose(
+        Similarity.from_matrix(normalized["to_normalized"])
     )
     template_norm = Similarity.from_matrix(
         load_npz(snakemake.input.template_normalized, required=("to_normalized",))["to_normalized"]

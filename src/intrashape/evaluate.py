@@ -81,9 +81,13 @@ def symmetric_distance(
     -------
     float
     """
-    a = densify_surface(points, faces)
-    b = densify_surface(reference, reference_faces)
-    return 0.5 * float(cKDTree(b).query(a)[0].mean() + cKDTree(a).query(b)[0].mean())
+    dense = densify_surface(reference, reference_faces)
+    return _symmetric(densify_surface(points, faces), dense, cKDTree(dense))
+
+
+def _symmetric(a: np.ndarray, b: np.ndarray, b_tree: cKDTree) -> float:
+    """Symmetric mean distance between dense samplings ``a`` and ``b`` (tree over ``b``)."""
+    return 0.5 * float(b_tree.query(a)[0].mean() + cKDTree(a).query(b)[0].mean())
 
 
 def restoration_error(
@@ -141,10 +145,11 @@ def restoration_error(
         "after_missing": mean(arrays["points"], missing),
     }
     if damaged_points is not None:
-        out["symmetric_before"] = symmetric_distance(
-            damaged_points, damaged_faces, truth_points, truth_faces
+        # The original's dense sampling and tree serve every distance above and here.
+        out["symmetric_before"] = _symmetric(
+            densify_surface(damaged_points, damaged_faces), dense, tree
         )
-        out["symmetric_after"] = symmetric_distance(
-            arrays["points"], restored_faces, truth_points, truth_faces
+        out["symmetric_after"] = _symmetric(
+            densify_surface(arrays["points"], restored_faces), dense, tree
         )
     return out
