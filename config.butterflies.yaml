@@ -5,10 +5,15 @@ seed: 0
 template: auto
 resolution:
   low: 100
-  high: 400
+  # 1,000 points keep the outline within 0.2 px of a 2,000 px contour (400 points: 0.3-0.4 px).
+  high: 1000
 align:
   estimate_scale: true
 match:
+  # A soft CPD covers the species' differences (antennae, legs, wing outlines); with the 2D cut
+  # leaving a gap in the outline, the lost arc still has no partner. `method: contour` finds the
+  # loss better (benchmarks/RESULTS_correspondence_2d.md) but marks more of the natural
+  # differences as missing too, which here restores worse (README, butterflies demo).
   method: cpd
   max_distance: 0.05
   beta: 0.5

@@ -31,11 +31,17 @@ SHEET = SampleSheet.from_tsv(
     schema=str(Path(workflow.basedir) / "schemas" / "samples.schema.yaml"),
     damaged=config["damage"]["samples"],
     template=config["template"],
+    damage_mode=config["damage"]["mode"],
 )
 SAMPLES = SHEET.ids
 TEMPLATE = SHEET.template
 DIM = SHEET.dim
 RESTORED_FORMATS = ["ply"] if DIM == 3 else ["csv", "png"]
+if config["match"]["method"] == "contour" and DIM != 2:
+    raise ValueError(
+        f"config match.method: 'contour' registers 2D contours, but the sheet "
+        f"{config['samples']} holds {DIM}D shapes; use 'cpd' or 'mls'"
+    )
 
 
 wildcard_constraints:

@@ -35,7 +35,7 @@ rule match:
         aligned="results/aligned/{sample}.npz",
         sample="results/normalized/{sample}.npz",
         template="results/template/template.npz",
-        code=code("io", "deform", "geodesic", "correspond", "evaluate"),
+        code=code("io", "deform", "contour", "geodesic", "correspond", "evaluate"),
     output:
         "results/matched/{sample}.npz",
     log:

@@ -9,6 +9,7 @@ rule export:
         aligned="results/aligned/{sample}.npz",
         sample="results/normalized/{sample}.npz",
         template="results/template/template.npz",
+        original=original_input,
         code=code("io", "merge", "normalize", "restore"),
     output:
         shapes=expand("results/restored/{{sample}}.{fmt}", fmt=RESTORED_FORMATS),

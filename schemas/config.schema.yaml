@@ -110,12 +110,14 @@ properties:
     properties:
       method:
         type: string
-        enum: [cpd, mls, none]
+        enum: [cpd, mls, contour, none]
         description: >-
           Deformation of the template: `cpd` (coherent point drift, Myronenko and Song 2010),
           `mls` (the paper's moving-least-squares affine deformation, Eq. 9, with geodesic
-          weights on the template mesh and automatic control points; slower), or `none`
-          (rigid only).
+          weights on the template mesh and automatic control points; slower), `contour` (2D
+          only: order-preserving contour matching guiding the MLS deformation with arc-length
+          weights, started from CPD with the keys below, Sec. 5.1; the partners are then
+          found in contour order too), or `none` (rigid only).
         default: cpd
       max_distance:
         type: number
@@ -265,7 +267,11 @@ properties:
       mode:
         type: string
         enum: [cut, smooth, plane]
-        description: "`cut`: region removed; `smooth`: refilled with a smooth patch (Fig. 6); `plane`: moved onto the bounding-box plane (Fig. 7)."
+        description: >-
+          `cut`: region removed (a hole in a mesh; in 2D a gap in the outline, so a 2D copy is
+          written as an ordered contour CSV); `smooth`: refilled with a smooth patch (Fig. 6; in
+          2D a smooth curve across the gap, written as a silhouette image if the input is one);
+          `plane`: moved onto the bounding-box plane (Fig. 7).
         default: cut
   verify:
     type: object

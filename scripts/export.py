@@ -4,7 +4,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from intrashape.io import load_npz, save_npz, write_contour_csv, write_mesh, write_silhouette
+from intrashape.io import (
+    load_npz,
+    read_shape,
+    save_npz,
+    write_contour_csv,
+    write_mesh,
+    write_silhouette,
+)
 from intrashape.logs import rule_logger
 from intrashape.normalize import Similarity
 from intrashape.restore import sample_restoration
@@ -45,7 +52,9 @@ for path in snakemake.output.shapes:
     elif path.endswith(".csv"):
         write_contour_csv(path, out.points)
     else:
-        shape = tuple(int(v) for v in norm["image_shape"])
+        # The original's image size: a damaged copy may be a contour file without one.
+        original = read_shape(inp.original)
+        shape = original.image_shape or tuple(int(v) for v in norm["image_shape"])
         if shape == (0, 0):
             shape = tuple(int(np.ceil(v)) + 2 for v in out.points.max(axis=0)[::-1])
         write_silhouette(path, out.points, shape)

@@ -22,7 +22,10 @@ target = aligned["points"]
 faces = normalized["faces"]
 tpl = load_npz(snakemake.input.template, required=("points", "faces", "low_points", "high_points"))
 tpl_faces = tpl["faces"]
-options = params.deform if params.method == "cpd" else {}
+options = {
+    "cpd": params.deform,
+    "contour": {"null_cost": params.max_distance, "cpd_params": params.deform},
+}.get(params.method, {})
 landmarks = None
 if "landmarks" in snakemake.input.keys():
     # Control points of Eq. (9): the template's and the sample's landmarks, both carried into
@@ -61,6 +64,7 @@ for res in ("low", "high"):
         target,
         max_distance=params.max_distance,
         sample_faces=faces if len(faces) else None,
+        ordered=params.method == "contour",
     )
     observed = grow_null_region(tpl[f"{res}_points"], corr.observed, params.null_margin)
     arrays[f"{res}_points"] = substitute_null_points(

@@ -107,3 +107,14 @@ def test_landmark_column_is_resolved_and_checked(tmp_path):
     marks.write_text("x,y,z\n0,0,nan\n1,0,0\n0,1,0\n0,0,1\n")
     with pytest.raises(ShapeError, match="NaN"):
         read_landmarks(marks, 3)
+
+
+@pytest.mark.parametrize("mode, fmt", [("cut", "csv"), ("smooth", "png"), ("plane", "png")])
+def test_2d_damaged_copy_format_follows_the_damage_mode(tmp_path, mode, fmt):
+    rows = [(f"b{k}", str(BUTTERFLIES / f"butterfly-{k}.gif")) for k in range(1, 5)]
+    sheet = SampleSheet.from_tsv(
+        write_sheet(tmp_path, rows), schema=SCHEMA, damaged=["b2"], damage_mode=mode
+    )
+    # a cut leaves a gap in the outline, which only an ordered contour can hold
+    assert sheet.group_path("b2") == f"results/damaged/b2.{fmt}"
+    assert sheet.group_path("b1") == str(BUTTERFLIES / "butterfly-1.gif")

@@ -287,3 +287,47 @@ def test_mls_uses_sheet_landmarks_as_control_points(tmp_path):
     # The landmarks really drive the deformation: wrong picks give wrong correspondences.
     landmark_scenario(tmp_path / "wrong", faces, picks, reverse=("f36",))
     assert homologous_error(tmp_path / "wrong", "f36") > 3 * right
+
+
+def test_contour_method_is_rejected_for_3d_at_dag_build(tmp_path):
+    rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:4]]
+    write_scenario(tmp_path, rows, "match: {method: contour}\n")
+    proc = snakemake(tmp_path, "-n", check=False)
+    assert proc.returncode != 0
+    out = proc.stdout + proc.stderr
+    assert "registers 2D contours" in out and "holds 3D shapes" in out
+
+
+def partners_on_the_refill(workdir, method):
+    """Observed template points whose partner lies on b3's smooth refill, not on its outline."""
+    from scipy.spatial import cKDTree
+
+    from intrashape.normalize import Similarity
+
+    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in (1, 2, 3, 5)]
+    config = (
+        "resolution: {low: 60, high: 300}\nalign: {estimate_scale: true}\n"
+        f"match: {{method: {method}, beta: 0.5, lam: 0.5}}\n"
+        "damage: {samples: [b3], fraction: 0.12, mode: smooth}\n"
+    )
+    write_scenario(workdir, rows, config)
+    snakemake(workdir, "results/matched/b3.npz")
+    res = workdir / "results"
+    assert (res / "damaged" / "b3.png").is_file()  # refilled: written as a silhouette
+    matched = np.load(res / "matched" / "b3.npz", allow_pickle=False)
+    norm = np.load(res / "normalized" / "b3.npz", allow_pickle=False)
+    aligned = np.load(res / "aligned" / "b3.npz", allow_pickle=False)
+    to_template = Similarity.from_matrix(aligned["to_template"]).compose(
+        Similarity.from_matrix(norm["to_normalized"])
+    )
+    partners = to_template.inverse().apply(matched["high_points"][matched["high_observed"]])
+    original = read_shape(BUTTERFLIES / "butterfly-3.gif").points
+    off_outline = cKDTree(original).query(partners)[0] > 3.0  # pixels
+    return int(off_outline.sum())
+
+
+def test_contour_method_leaves_a_refilled_cut_unmatched_where_cpd_takes_it(tmp_path):
+    contour = partners_on_the_refill(tmp_path / "contour", "contour")
+    cpd = partners_on_the_refill(tmp_path / "cpd", "cpd")
+    print(f"partners on the refill of a 12 % cut: contour {contour}, cpd {cpd}")
+    assert cpd > 10 and contour < 0.3 * cpd

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
+from intrashape.contour import order_preserving_match
 from intrashape.evaluate import densify_surface
 
 SUBSTITUTIONS = ("bbox", "hull", "template")
@@ -50,6 +51,7 @@ def match_points(
     *,
     max_distance: float,
     sample_faces: np.ndarray | None = None,
+    ordered: bool = False,
 ) -> Correspondence:
     """Nearest sample point of every deformed template point, with a distance threshold.
 
@@ -68,6 +70,12 @@ def match_points(
         Template points with no sample point within this distance are null (missing) points.
     sample_faces : (n_faces, 3) int array, optional
         Triangles of a mesh sample.
+    ordered : bool
+        2D only: both are ordered closed contours, and the partners are found by the
+        order-preserving alignment of :func:`intrashape.contour.order_preserving_match` (null
+        cost ``max_distance``) instead of independent nearest neighbours, so that partners
+        keep the template's order along the contour; ``index`` is then the sample point
+        nearest each partner.
 
     Returns
     -------
@@ -99,6 +107,14 @@ def match_points(
         steps = int(np.clip(np.ceil(longest / (max_distance / 4)), 1, 8))
         if steps > 1:
             sample_points = densify_surface(sample_points, sample_faces, subdivisions=steps)
+    if ordered:
+        if sample_points.shape[1] != 2 or sample_faces is not None:
+            raise ValueError("ordered matching needs 2D contours (no faces)")
+        points, observed, distance = order_preserving_match(
+            deformed_template, sample_points, null_cost=max_distance
+        )
+        index = cKDTree(sample_points).query(points)[1]
+        return Correspondence(points, observed, distance, index)
     distance, index = cKDTree(sample_points).query(deformed_template)
     observed = distance <= max_distance
     points = np.where(observed[:, None], sample_points[index], deformed_template)

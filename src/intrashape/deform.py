@@ -1,6 +1,6 @@
 """Non-rigid deformation of the template towards a sample (Alg. 1, Eq. 9, Sec. 5.1).
 
-Two deformation models are offered, both fitted template -> sample on shapes that are already
+Three deformation models are offered, all fitted template -> sample on shapes that are already
 normalised (centred, unit RMS radius, Eq. 8) and rigidly pre-aligned (Sec. 3.2.1):
 
 ``"cpd"``
@@ -11,6 +11,9 @@ normalised (centred, unit RMS radius, Eq. 8) and rigidly pre-aligned (Sec. 3.2.1
     Affine moving least squares on control points (Eq. 9; Schaefer et al. 2006, Cuno et al.
     2007 in 3D), with inverse-distance weights ``1 / d(x, p_i)^(2 alpha)`` where ``d`` is the
     geodesic distance on the template (``intrashape.geodesic``).
+``"contour"``
+    Ordered 2D contours only: order-preserving contour matching guiding the same MLS map with
+    arc-length weights (``intrashape.contour``, Sec. 5.1).
 ``"none"``
     The identity (rigid alignment only), the baseline.
 
@@ -51,7 +54,7 @@ __all__ = [
     "METHODS",
 ]
 
-METHODS = ("none", "cpd", "mls")
+METHODS = ("none", "cpd", "mls", "contour")
 
 #: Bytes allowed for one (M, N) float64 matrix of the CPD E-step (P and its temporaries).
 _CPD_MEMORY_LIMIT = 300 * 1024**2
@@ -515,7 +518,7 @@ def mls_affine(
     return out
 
 
-class _MLSField:
+class MLSField:
     """Picklable MLS deformation: distance field + control points."""
 
     def __init__(self, field_, p, q, alpha, regularization):
@@ -688,7 +691,7 @@ def fit_mls(
     iterations = 0
     if landmarks is None and int(refine_iter) > 0:
         with threadpool_limits(limits=1, user_api="blas"):
-            q, iterations = _refine_local_rigid(
+            q, iterations = refine_local_rigid(
                 src,
                 tgt,
                 p,
@@ -701,7 +704,7 @@ def fit_mls(
             )
         msg_parts.append(f"{iterations} local rigid refinement iterations")
     details.update({"control_source": p, "control_target": q})
-    apply = _MLSField(field_, p, q, alpha, float(regularization))
+    apply = MLSField(field_, p, q, alpha, float(regularization))
     message = "MLS (Eq. 9): " + "; ".join(msg_parts)
     return Deformation("mls", converged, iterations, message, dim, apply, details)
 
@@ -717,7 +720,7 @@ def _kabsch(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return r, cb - ca @ r.T
 
 
-def _refine_local_rigid(src, tgt, p, q, field_, alpha, regularization, n_iter, radius):
+def refine_local_rigid(src, tgt, p, q, field_, alpha, regularization, n_iter, radius):
     """Move each q_i by the rigid motion that best aligns its deformed template patch.
 
     The template vertices within a patch radius (``radius`` x the median control-point spacing,
@@ -767,9 +770,10 @@ def fit_deformation(
 
     Parameters
     ----------
-    method : {"none", "cpd", "mls"}
+    method : {"none", "cpd", "mls", "contour"}
         "none": identity (rigid alignment only); "cpd": :func:`fit_cpd`;
-        "mls": :func:`fit_mls` (Eq. 9).
+        "mls": :func:`fit_mls` (Eq. 9); "contour" (ordered 2D contours only):
+        :func:`intrashape.contour.fit_contour` (Sec. 5.1).
     source : (M, dim) float array
         Template points, normalised and rigidly pre-aligned (dim 2 or 3).
     target : (N, dim) float array
@@ -781,7 +785,8 @@ def fit_deformation(
     seed : int
         Seed for every random choice of the fit.
     **params
-        Method parameters, passed to :func:`fit_cpd` or :func:`fit_mls`.
+        Method parameters, passed to :func:`fit_cpd`, :func:`fit_mls` or
+        :func:`intrashape.contour.fit_contour`.
 
     Returns
     -------
@@ -808,4 +813,14 @@ def fit_deformation(
         if landmarks is not None:
             raise ValueError("method 'cpd' does not use landmarks")
         return fit_cpd(src, tgt, seed=seed, **params)
+    if method == "contour":
+        if landmarks is not None:
+            raise ValueError("method 'contour' does not use landmarks")
+        if src.shape[1] != 2:
+            raise ValueError(
+                "method 'contour' registers ordered 2D contours; use 'mls' or 'cpd' for 3D"
+            )
+        from intrashape.contour import fit_contour  # contour builds on this module
+
+        return fit_contour(src, tgt, seed=seed, **params)
     return fit_mls(src, tgt, source_faces=source_faces, landmarks=landmarks, seed=seed, **params)

@@ -5,6 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+#: A contour segment longer than this many median segments is a gap (see contour_gaps).
+GAP_FACTOR = 10.0
+
 
 def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivisions: int = 4):
     """Dense points on a mesh surface (or along a closed contour) for distance queries.
@@ -15,7 +18,8 @@ def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivision
     faces : (n_faces, 3) int array or None
         With triangles, each is covered by a regular barycentric grid of ``subdivisions``
         steps per edge; a 2D shape (no faces) is treated as a closed polyline and each segment
-        is split into ``subdivisions`` steps; a point cloud is returned as is.
+        is split into ``subdivisions`` steps, except gaps (:func:`contour_gaps`), which stay
+        empty; a point cloud is returned as is.
     subdivisions : int
 
     Returns
@@ -32,8 +36,33 @@ def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivision
     if points.shape[1] == 2:
         nxt = np.roll(points, -1, axis=0)
         t = np.arange(s)[:, None, None] / s
-        return ((1 - t) * points + t * nxt).reshape(-1, 2)
+        dense = (1 - t) * points + t * nxt  # (s, n, 2): step k of segment i
+        gap = contour_gaps(points)
+        return np.concatenate([dense[:, ~gap].reshape(-1, 2), points[gap]])
     return points
+
+
+def contour_gaps(points: np.ndarray, factor: float = GAP_FACTOR) -> np.ndarray:
+    """Segments of an ordered closed 2D contour that are gaps in the outline, not part of it.
+
+    A contour traced from an image or resampled along its length has nearly even spacing; an
+    outline with a missing arc (a 2D ``cut``, a contour digitised only where the object is
+    preserved) has one segment, from the arc's last point back to the first, much longer than
+    the rest.
+
+    Parameters
+    ----------
+    points : (n, 2) float array
+        Ordered closed contour; segment i runs from point i to point i + 1 (mod n).
+    factor : float
+        A segment longer than ``factor`` times the median segment length is a gap.
+
+    Returns
+    -------
+    (n,) bool array
+    """
+    seg = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+    return seg > factor * max(float(np.median(seg)), 1e-12)
 
 
 def distance_to_shape(

@@ -27,6 +27,7 @@ __all__ = [
     "contour_distances",
     "geodesic_distances",
     "mesh_graph",
+    "signed_area",
 ]
 
 
@@ -134,6 +135,22 @@ def geodesic_distances(
         raise ValueError(f"sources index out of range [0, {len(v)})")
     graph = mesh_graph(v, faces, rings=rings)
     return dijkstra(graph, directed=False, indices=src)
+
+
+def signed_area(contour: np.ndarray) -> float:
+    """Signed area of a closed 2D polygon (shoelace formula); positive when counter-clockwise.
+
+    Parameters
+    ----------
+    contour : (n, 2) float array
+        Ordered vertices; the last connects back to the first.
+
+    Returns
+    -------
+    float
+    """
+    x, y = contour[:, 0], contour[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def contour_arclength(contour: np.ndarray) -> tuple[np.ndarray, float]:

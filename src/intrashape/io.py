@@ -36,6 +36,8 @@ from typing import BinaryIO
 
 import numpy as np
 
+from intrashape.geodesic import signed_area
+
 __all__ = [
     "ShapeError",
     "Shape",
@@ -378,14 +380,9 @@ def _outer_contour(component: np.ndarray) -> np.ndarray:
     if len(longest) > 1 and np.array_equal(longest[0], longest[-1]):
         longest = longest[:-1]
     xy = np.column_stack([longest[:, 1] + (cols.start - 1), longest[:, 0] + (rows.start - 1)])
-    if _signed_area(xy) < 0:
+    if signed_area(xy) < 0:
         xy = xy[::-1]
     return np.ascontiguousarray(xy)
-
-
-def _signed_area(xy: np.ndarray) -> float:
-    x, y = xy[:, 0], xy[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def _read_silhouette(p: Path, src: str) -> Shape:

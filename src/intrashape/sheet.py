@@ -47,12 +47,15 @@ class SampleSheet:
         Samples replaced in the group by a synthetic damaged copy.
     template : str
         Template sample id (``auto`` resolved).
+    damage_mode : str
+        The damage mode of the damaged copies (decides a 2D copy's format).
     """
 
     table: pd.DataFrame
     dim: int
     damaged: list[str] = field(default_factory=list)
     template: str = ""
+    damage_mode: str = "cut"
 
     @property
     def ids(self) -> list[str]:
@@ -60,7 +63,9 @@ class SampleSheet:
         return self.table["sample"].tolist()
 
     @classmethod
-    def from_tsv(cls, path, *, schema=None, damaged=(), template="auto") -> SampleSheet:
+    def from_tsv(
+        cls, path, *, schema=None, damaged=(), template="auto", damage_mode="cut"
+    ) -> SampleSheet:
         """Read and validate a sample sheet.
 
         Parameters
@@ -74,6 +79,8 @@ class SampleSheet:
             Samples to replace by damaged copies.
         template : str
             ``auto`` or a sample id.
+        damage_mode : str
+            Config ``damage.mode`` (see :meth:`damaged_format`).
 
         Returns
         -------
@@ -170,7 +177,7 @@ class SampleSheet:
         missing = [s for s in damaged if s not in ids]
         if missing:
             raise SheetError(f"config damage.samples: {missing} not in sample sheet {path}")
-        sheet = cls(table, dims.pop(), list(damaged))
+        sheet = cls(table, dims.pop(), list(damaged), damage_mode=damage_mode)
         if template == "auto":
             counts = {}
             for sample, file in zip(ids, absolute, strict=True):
@@ -214,7 +221,14 @@ class SampleSheet:
         return self._row(sample)["path"]
 
     def damaged_format(self, sample) -> str:
-        """Extension of the sample's damaged copy: ply (3D), csv (contour) or png (image)."""
+        """Extension of the sample's damaged copy: ply (3D), csv (contour) or png (image).
+
+        A 2D ``cut`` is always written as an ordered contour (csv) with a gap where the arc was:
+        a silhouette image would close the gap along the chord, which is a smooth refill, not a
+        loss (use mode ``smooth`` for that).
+        """
+        if self.dim == 2 and self.damage_mode == "cut":
+            return "csv"
         suffix = Path(self.original_path(sample)).suffix.lower()
         return {**EXTENSIONS_2D, **EXTENSIONS_3D}[suffix]
 
