@@ -70,10 +70,13 @@ properties:
         type: integer
         minimum: 100
         description: >-
-          Samples with more points are reduced to about this many (quadric decimation for
-          meshes, seeded random subsampling for point clouds) after Eq. (8) and before
-          alignment and matching; the paper's scans have about 500,000 points.
-        default: 100000
+          Samples with more points are reduced to about this many after Eq. (8) and before
+          alignment and matching (meshes: quadric decimation up to 100,000 triangles, vertex
+          clustering beyond; 2D contours: even arc-length resampling; point clouds: seeded
+          random subsampling). The paper's scans have about 500,000 points; at 20,000 one such
+          scan is aligned and matched to a 10,000-point template in 8-12 s with no loss of
+          correspondence accuracy (benchmarks/RESULTS_scale.md).
+        default: 20000
   align:
     type: object
     description: Multi-start rigid ICP of each sample to the template (Sec. 3.2.1).

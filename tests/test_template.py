@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from conftest import FACES
+from conftest import BUTTERFLIES, FACES
 
 from intrashape.io import read_shape
 from intrashape.normalize import normalize_points
@@ -85,3 +85,44 @@ def test_large_scans_are_reduced_without_leaving_the_surface():
     assert np.array_equal(cloud.points, reduce_shape(points, None, 3000, seed=1).points)
     same = reduce_shape(face.points, face.faces, 10000)
     assert same.points is face.points or np.array_equal(same.points, face.points)
+
+
+def test_very_large_meshes_are_reduced_by_vertex_clustering_on_the_surface_and_rim():
+    import trimesh
+
+    from intrashape.evaluate import distance_to_shape
+    from intrashape.template import reduce_shape
+
+    face = read_shape(FACES / "f18.ply")
+    points, faces = trimesh.remesh.subdivide(face.points, face.faces)
+    points, faces = trimesh.remesh.subdivide(points, faces)
+    assert len(faces) > 100_000  # past pymeshlab's size: the clustering path
+    small = reduce_shape(points, faces, 8000)
+    assert abs(len(small.points) - 8000) <= 0.02 * 8000
+    assert small.faces.min() >= 0 and small.faces.max() < len(small.points)
+    assert len(np.unique(np.sort(small.faces, axis=1), axis=0)) == len(small.faces)
+    dist = distance_to_shape(small.points, face.points, face.faces)
+    radius = np.sqrt(((face.points - face.points.mean(0)) ** 2).sum(1).mean())  # 81.5 mm
+    # cluster means sit inside curved cells (measured p99 0.95 mm with 2.4 mm cells): far
+    # below the matching threshold of 0.05 RMS radius (4 mm)
+    assert np.percentile(dist, 99) < 0.015 * radius
+    # the rim does not shrink: the original boundary stays covered by reduced vertices
+    edges = np.sort(np.r_[face.faces[:, :2], face.faces[:, 1:], face.faces[:, ::2]], axis=1)
+    key, count = np.unique(edges, axis=0, return_counts=True)
+    rim = np.unique(key[count == 1])
+    gap = distance_to_shape(face.points[rim], small.points, small.faces)
+    assert np.max(gap) < 3.0  # mm; the cell edge here is about 2.3 mm
+
+
+def test_long_2d_contours_are_resampled_evenly_keeping_a_gap():
+    from intrashape.evaluate import contour_gaps
+    from intrashape.template import reduce_shape
+
+    contour = read_shape(BUTTERFLIES / "butterfly-2.gif").points  # 3,214 ordered points
+    gapped = contour[300:]  # an outline with a lost arc
+    reduced = reduce_shape(gapped, None, 800)
+    assert reduced.faces is None and abs(len(reduced.points) - 800) <= 5
+    steps = np.linalg.norm(np.diff(reduced.points, axis=0), axis=1)
+    assert steps.max() < 1.5 * np.median(steps)  # even: no false gaps a random subset opens
+    assert contour_gaps(reduced.points).sum() == 1  # the real gap stays empty
+    assert np.allclose(reduced.points[0], gapped[0])

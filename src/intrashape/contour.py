@@ -2,26 +2,29 @@
 
 Sec. 5.1 of the paper registers butterfly silhouettes with a deformation guided by *local rigid
 transformations* so that local structures survive, then takes nearest neighbours. Two things go
-wrong when a general point-set method (coherent point drift) is used on a damaged silhouette
-instead: a 2D cut closes the outline along a chord, and the Gaussian mixture pulls the template's
-lost arc onto that chord (so the loss is never seen as null points); and nearest neighbours on a
-contour with thin parts (antennae, legs, tails) jump between neighbouring parts.
+wrong when a general point-set method (coherent point drift) is used on a damaged outline
+instead: where a cut is closed by a chord or a smooth refill, the Gaussian mixture pulls the
+template's lost arc onto it (so the loss is never seen as null points); and nearest neighbours
+on a contour with thin parts (antennae, legs, tails) jump between neighbouring parts.
 
 This module uses what a contour has and a point cloud does not, its order:
 
 ``order_preserving_match``
-    the cyclic, monotone alignment of the template's points to the sample's contour that
-    minimises the summed distance, where a template point may stay unmatched (a null point, at
-    a fixed cost) and sample points may be skipped for free (a chord, an extra part). Dynamic
-    programming, O(n m) time.
+    the cyclic, monotone correspondence of the template's points to the sample's outline:
+    dynamic time warping with the truncated cost ``min(distance, null_cost)``, so that a
+    stretch of either contour without a counterpart (a lost arc, a chord, an extra part) costs
+    a fixed amount a point and its template points become null points. Gaps in the sample's
+    outline (a 2D ``cut``) are kept empty. O(n m) time and memory.
 ``fit_contour``
-    the deformation: coarse-to-fine rounds of (order-preserving match of the deformed template,
-    then the affine moving-least-squares map of Eq. (9) from the matched pairs, with arc-length
-    (geodesic) distances along the template contour in the weights), each round followed by
-    local rigid refinements of the control points. Unmatched template points take no part in
-    the fit, so a lost arc moves with its neighbours instead of collapsing onto the chord.
+    the deformation: a CPD start, then coarse-to-fine rounds of (order-preserving match of the
+    deformed template; trusted matched pairs as control points; local rigid refinement of the
+    control points; the affine moving-least-squares map of Eq. (9) with arc-length (geodesic)
+    distances along the template contour in the weights). Unmatched template points and their
+    rim take no part in the fit, so a lost arc moves with its neighbours instead of being
+    zipped onto whatever closes the loss.
 
-Both work in the normalised, rigidly aligned frame (Eq. 8, Sec. 3.2.1).
+Both work in the normalised, rigidly aligned frame (Eq. 8, Sec. 3.2.1). Measured against CPD,
+MLS and rigid matching in ``benchmarks/bench_correspondence_2d.py``.
 """
 
 from __future__ import annotations
@@ -33,11 +36,10 @@ from scipy.spatial import cKDTree
 
 from intrashape import geodesic
 from intrashape.deform import Deformation, MLSField, fit_cpd, mls_affine, refine_local_rigid
-from intrashape.evaluate import contour_gaps
 from intrashape.geodesic import signed_area
-from intrashape.template import resample_contour
+from intrashape.template import resample_contour, resample_outline
 
-__all__ = ["fit_contour", "order_preserving_match", "resample_outline"]
+__all__ = ["fit_contour", "order_preserving_match"]
 
 
 def _as_contour(points: Any, name: str) -> np.ndarray:
@@ -49,44 +51,6 @@ def _as_contour(points: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains NaN or infinite coordinates")
     return arr
-
-
-def resample_outline(points: np.ndarray, spacing: float) -> np.ndarray:
-    """Resample an ordered closed contour at an even ``spacing``, leaving its gaps empty.
-
-    Parameters
-    ----------
-    points : (n, 2) float array
-        Ordered closed contour, possibly with gaps (:func:`intrashape.evaluate.contour_gaps`):
-        a lost arc of a 2D ``cut`` must not be bridged by resampled points, or it would look
-        like a chord across the loss.
-    spacing : float
-        Target distance between consecutive points along the outline.
-
-    Returns
-    -------
-    (k, 2) float64 array
-        Ordered points; with gaps, each stretch between two gaps is resampled from its first to
-        its last point and the stretches follow each other in order.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    gap = contour_gaps(pts)
-    if not gap.any():
-        _, length = geodesic.contour_arclength(pts)
-        return resample_contour(pts, max(3, int(round(length / spacing))))
-    start = (int(np.flatnonzero(gap)[0]) + 1) % len(pts)
-    pts, gap = np.roll(pts, -start, axis=0), np.roll(gap, -start)
-    ends = np.flatnonzero(gap)  # each stretch ends at a point whose next segment is a gap
-    pieces, first = [], 0
-    for end in ends:
-        run = pts[first : end + 1]
-        seg = np.linalg.norm(np.diff(run, axis=0), axis=1)
-        t = np.concatenate([[0.0], np.cumsum(seg)])
-        k = max(2, int(round(t[-1] / spacing)) + 1) if len(run) > 1 else 1
-        u = np.linspace(0.0, t[-1], k)
-        pieces.append(np.column_stack([np.interp(u, t, run[:, j]) for j in range(2)]))
-        first = end + 1
-    return np.concatenate(pieces)
 
 
 def _dtw_partners(dist: np.ndarray, null_cost: float, free: int) -> np.ndarray:
@@ -159,16 +123,16 @@ def order_preserving_match(
 
     Notes
     -----
-    The sample is resampled at the template's point spacing (:func:`resample_outline`, which
-    leaves gaps in the outline empty), the orientations are made to
-    agree (the sample is traversed backwards when its signed area has the other sign), and the
-    cycle is cut at the template point that fits best (smallest nearest-neighbour distances
-    around it) and a little before its nearest sample point; the sample sequence is extended
-    past the cut by the same margin and the path may start and end anywhere in that margin.
-    Dynamic time warping with a truncated cost then gives the monotone correspondence in
-    which every point of both contours takes part: unlike independent nearest neighbours,
-    partners cannot jump between neighbouring thin parts or cross, and on a smooth stretch
-    they spread along it in proportion instead of sliding. O(n m) time and memory.
+    The sample is resampled at the template's point spacing
+    (:func:`intrashape.template.resample_outline`, which leaves gaps in the outline empty), the
+    orientations are made to agree (the sample is traversed backwards when its signed area has
+    the other sign), and the cycle is cut at the template point that fits best (smallest
+    nearest-neighbour distances around it) and a little before its nearest sample point; the
+    sample sequence is extended past the cut by the same margin and the path may start and end
+    anywhere in that margin. Dynamic time warping with a truncated cost then gives the monotone
+    correspondence in which every point of both contours takes part: unlike independent nearest
+    neighbours, partners cannot jump between neighbouring thin parts or cross, and on a smooth
+    stretch they spread along it in proportion instead of sliding. O(n m) time and memory.
     """
     tpl = _as_contour(template, "template")
     smp = _as_contour(sample, "sample")
