@@ -279,23 +279,11 @@ def reduce_none(points, faces, max_points):
 
 def reduce_pymeshlab_qem(points, faces, max_points):
     """Pymeshlab quadric edge collapse of the whole mesh (the previous ``reduce_shape``)."""
-    import pymeshlab
-
-    from intrashape.template import SampledTemplate
+    from intrashape.template import SampledTemplate, decimate_quadric
 
     if len(points) <= max_points:
         return SampledTemplate(points, faces)
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
-    ms.meshing_decimation_quadric_edge_collapse(
-        targetfacenum=2 * max_points,
-        preserveboundary=True,
-        preservetopology=True,
-        planarquadric=True,
-    )
-    ms.meshing_remove_unreferenced_vertices()
-    mesh = ms.current_mesh()
-    return SampledTemplate(mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64))
+    return decimate_quadric(points, faces, max_points)
 
 
 def _open3d_mesh(points, faces):

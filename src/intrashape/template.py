@@ -244,6 +244,37 @@ def farthest_point_sample(points: np.ndarray, n_points: int, rng) -> np.ndarray:
     return chosen
 
 
+def decimate_quadric(points: np.ndarray, faces: np.ndarray, max_points: int) -> SampledTemplate:
+    """Quadric edge collapse (pymeshlab) of a triangle mesh to about ``max_points`` vertices.
+
+    Boundaries and topology are preserved; its cost grows with the input's size (see
+    :func:`reduce_shape`).
+
+    Parameters
+    ----------
+    points : (n, 3) float array
+    faces : (n_faces, 3) int array
+    max_points : int
+
+    Returns
+    -------
+    SampledTemplate
+    """
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+    ms.meshing_decimation_quadric_edge_collapse(
+        targetfacenum=2 * max_points,
+        preserveboundary=True,
+        preservetopology=True,
+        planarquadric=True,
+    )
+    ms.meshing_remove_unreferenced_vertices()
+    mesh = ms.current_mesh()
+    return SampledTemplate(mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64))
+
+
 def _cluster_vertices(points: np.ndarray, faces: np.ndarray, target: int) -> SampledTemplate:
     """Vertex clustering (Rossignac and Borrel 1993) of a triangle mesh to about ``target``.
 
@@ -346,21 +377,7 @@ def reduce_shape(
     if faces is not None and len(faces) and points.shape[1] == 3:
         if len(faces) > 100_000:
             return _cluster_vertices(points, np.asarray(faces, dtype=np.int64), max_points)
-        import pymeshlab
-
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
-        ms.meshing_decimation_quadric_edge_collapse(
-            targetfacenum=2 * max_points,
-            preserveboundary=True,
-            preservetopology=True,
-            planarquadric=True,
-        )
-        ms.meshing_remove_unreferenced_vertices()
-        mesh = ms.current_mesh()
-        return SampledTemplate(
-            mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64)
-        )
+        return decimate_quadric(points, faces, max_points)
     if points.shape[1] == 2:
         # an ordered contour: resampling keeps the order and the spacing even (a random subset
         # would open false gaps), and leaves a real gap empty
