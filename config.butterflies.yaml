@@ -19,9 +19,12 @@ match:
   beta: 0.5
   lam: 0.5
 restore:
-  # From the verification study (results/verify/c_curve.png): masked RPCA restores cut regions
-  # best at c >= 2; clustering uses the smoother c = 1 rough restoration (Sec. 3.4.2).
-  c: 2.0
+  # From the verification study on this group (results/verify/c_curve.tsv, the four demo
+  # samples left out): the masked-RPCA error of cut copies falls with c up to a plateau at
+  # c = 5 (0.0059 at c = 1, 0.00042 at 2, 0.00012 at 3, 0.00011 at 5 and 8 RMS radii). Several
+  # species make a group far from low-rank, so each sample keeps more of its own shape than
+  # the faces (c = 2). Clustering uses the smoother c = 1 rough restoration (Sec. 3.4.2).
+  c: 5.0
   c_rough: 1.0
 cluster:
   linkage: average
