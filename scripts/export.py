@@ -52,9 +52,9 @@ for path in snakemake.output.shapes:
     elif path.endswith(".csv"):
         write_contour_csv(path, out.points)
     else:
-        # The original's image size: a damaged copy may be a contour file without one.
-        original = read_shape(inp.original)
-        shape = original.image_shape or tuple(int(v) for v in norm["image_shape"])
+        shape = tuple(int(v) for v in norm["image_shape"])
+        if shape == (0, 0):  # a damaged copy may be a contour file: the original's size
+            shape = read_shape(inp.original).image_shape or (0, 0)
         if shape == (0, 0):
             shape = tuple(int(np.ceil(v)) + 2 for v in out.points.max(axis=0)[::-1])
         write_silhouette(path, out.points, shape)

@@ -95,7 +95,6 @@ def order_preserving_match(
     sample: np.ndarray,
     *,
     null_cost: float,
-    max_distance: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cyclic order-preserving alignment of template points to a sample contour.
 
@@ -107,10 +106,8 @@ def order_preserving_match(
         Ordered closed contour of the sample, in the same frame and at about the same scale.
     null_cost : float
         Cost per point of a stretch of either contour with no counterpart, in distance units
-        (the truncation of the matching cost).
-    max_distance : float, optional
-        Template points whose partner is farther than this are null points (default
-        ``null_cost``).
+        (the truncation of the matching cost); template points whose partner is farther
+        are null points.
 
     Returns
     -------
@@ -138,7 +135,6 @@ def order_preserving_match(
     smp = _as_contour(sample, "sample")
     if not null_cost > 0:
         raise ValueError(f"null_cost must be positive, got {null_cost}")
-    max_distance = float(null_cost if max_distance is None else max_distance)
     n = len(tpl)
     _, tpl_length = geodesic.contour_arclength(tpl)
     smp = resample_outline(smp, tpl_length / n)
@@ -163,7 +159,7 @@ def order_preserving_match(
     points = np.empty_like(tpl)
     points[t_order] = smp[seq[local]]
     distance = np.linalg.norm(points - tpl, axis=1)
-    observed = distance <= max_distance
+    observed = distance <= null_cost
     points[~observed] = tpl[~observed]
     return points, observed, distance
 
@@ -259,7 +255,6 @@ def fit_contour(
     if not levels or min(levels) < 3:
         raise ValueError(f"levels must be numbers of control points >= 3, got {levels}")
     fit_src = resample_contour(src, min(int(n_fit), max(len(src), 3)))
-    fit_tgt = tgt
     s, length = geodesic.contour_arclength(fit_src)
     if init == "cpd":
         start = fit_cpd(fit_src, tgt, seed=seed, **({"sigma2": 0.01} | (cpd_params or {})))
@@ -276,7 +271,7 @@ def fit_contour(
         cost = null_cost * anneal ** ((len(levels) - 1 - level) / max(len(levels) - 1, 1))
         for _ in range(int(rounds)):
             total_rounds += 1
-            partners, matched, _ = order_preserving_match(deformed, fit_tgt, null_cost=cost)
+            partners, matched, _ = order_preserving_match(deformed, tgt, null_cost=cost)
             matched_fraction = float(matched.mean())
             # next to an unmatched stretch the partners slide onto whatever closes the gap (a
             # chord): fitting them would zip the lost arc shut round after round.
@@ -290,7 +285,7 @@ def fit_contour(
             if refine_iter > 0:
                 q, _ = refine_local_rigid(
                     fit_src,
-                    fit_tgt,
+                    tgt,
                     p,
                     q,
                     field_,
@@ -338,5 +333,4 @@ def _even_in_arclength(s: np.ndarray, k: int) -> np.ndarray:
     if k >= len(s):
         return np.arange(len(s))
     targets = np.linspace(s[0], s[-1], k)
-    idx = np.unique(np.clip(np.searchsorted(s, targets), 0, len(s) - 1))
-    return idx
+    return np.unique(np.clip(np.searchsorted(s, targets), 0, len(s) - 1))
