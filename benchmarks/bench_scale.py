@@ -438,6 +438,7 @@ def run_child(spec_path: Path) -> None:
                 tpl,
                 aligned.points,
                 normalized.faces,
+                alignment=aligned.transform,
                 method=method,
                 substitute=m["substitute"],
                 null_margin=m["null_margin"],

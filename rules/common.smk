@@ -25,6 +25,7 @@ if Path(intrashape.__file__).resolve().parent != LIBRARY:
         f"{workflow.basedir}"
     )
 
+from intrashape.deform import get_model  # noqa: E402
 from intrashape.sheet import SampleSheet  # noqa: E402
 
 validate(config, schema="../schemas/config.schema.yaml")
@@ -46,13 +47,15 @@ SHEET = SampleSheet.from_tsv(
     damage_mode=config["damage"]["mode"],
 )
 SAMPLES = SHEET.ids
-TEMPLATE = SHEET.template
 DIM = SHEET.dim
-RESTORED_FORMATS = ["ply"] if DIM == 3 else ["csv", "png"]
-if config["match"]["method"] == "contour" and DIM != 2:
-    raise ValueError(
-        f"config match.method: 'contour' registers 2D contours, but the sheet "
-        f"{config['samples']} holds {DIM}D shapes; use 'cpd' or 'mls'"
+RESTORED_FORMATS = SHEET.restored_formats
+METHOD = config["match"]["method"]
+if METHOD == "auto":
+    METHOD = "outline" if DIM == 2 else "cpd"
+if DIM not in get_model(METHOD).dims:
+    raise WorkflowError(
+        f"config match.method: {get_model(METHOD).dim_message}; the sheet "
+        f"{config['samples']} holds {DIM}D shapes"
     )
 
 
@@ -123,17 +126,36 @@ def original_input(wildcards):
     return SHEET.original_path(wildcards.sample)
 
 
+def template_id():
+    """The template sample: configured, or chosen by the `choose_template` checkpoint."""
+    if SHEET.template:
+        return SHEET.template
+    table = pd.read_csv(
+        checkpoints.choose_template.get().output[0], sep="\t", dtype={"sample": str}
+    )
+    return table.loc[table["chosen"], "sample"].iloc[0]
+
+
+def template_sample(wildcards):
+    return template_id()
+
+
+def template_normalized(wildcards):
+    return f"results/normalized/{template_id()}.npz"
+
+
 def landmark_files(wildcards):
     """The sample's and the template's landmark files, when MLS can use both."""
-    if config["match"]["method"] != "mls":
+    if METHOD != "mls":
         return {}
-    sample, template = SHEET.landmarks(wildcards.sample), SHEET.landmarks(TEMPLATE)
-    if not (sample and template):
+    template = template_id()
+    sample, marks = SHEET.landmarks(wildcards.sample), SHEET.landmarks(template)
+    if not (sample and marks):
         return {}
     return {
         "landmarks": sample,
-        "template_landmarks": template,
-        "template_normalized": f"results/normalized/{TEMPLATE}.npz",
+        "template_landmarks": marks,
+        "template_normalized": f"results/normalized/{template}.npz",
     }
 
 

@@ -49,7 +49,7 @@ rule match:
         mem_mb=4000,
         runtime=30,
     params:
-        method=config["match"]["method"],
+        method=METHOD,
         max_distance=config["match"]["max_distance"],
         substitute=config["match"]["substitute"],
         null_margin=config["match"]["null_margin"],

@@ -6,7 +6,6 @@ rule export:
     input:
         refined=cluster_of,
         matched="results/matched/{sample}.npz",
-        aligned="results/aligned/{sample}.npz",
         sample="results/normalized/{sample}.npz",
         template="results/template/template.npz",
         original=original_input,

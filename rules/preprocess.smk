@@ -45,9 +45,31 @@ rule normalize:
         "../scripts/normalize.py"
 
 
+checkpoint choose_template:
+    input:
+        normalized=collect("results/normalized/{sample}.npz", sample=SAMPLES),
+        code=code_for("scripts/choose_template.py"),
+    output:
+        "results/template/choice.tsv",
+    log:
+        "results/logs/choose_template.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        samples=SAMPLES,
+        template=config["template"],
+        seed=config["seed"],
+    script:
+        "../scripts/choose_template.py"
+
+
 rule template:
     input:
-        template=f"results/normalized/{TEMPLATE}.npz",
+        template=template_normalized,
         code=code_for("scripts/template.py"),
     output:
         "results/template/template.npz",
@@ -60,7 +82,7 @@ rule template:
         mem_mb=4000,
         runtime=20,
     params:
-        sample=TEMPLATE,
+        sample=template_sample,
         low=config["resolution"]["low"],
         high=config["resolution"]["high"],
         roi=config["roi"],

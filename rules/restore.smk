@@ -27,14 +27,14 @@ rule assemble:
 
 rule restore_rough:
     input:
-        matrix="results/matrix/low.npz",
+        matrix="results/matrix/{res}.npz",
         code=code_for("scripts/restore_rough.py"),
     output:
-        "results/restore_rough/low.npz",
+        "results/restore_rough/{res}.npz",
     log:
-        "results/logs/restore_rough.log",
+        "results/logs/restore_rough/{res}.log",
     benchmark:
-        "results/benchmarks/restore_rough.tsv"
+        "results/benchmarks/restore_rough/{res}.tsv"
     conda:
         "../envs/intrashape.yaml"
     threads: 2
@@ -42,7 +42,8 @@ rule restore_rough:
         mem_mb=8000,
         runtime=30,
     params:
-        c=config["restore"]["c_rough"] or config["restore"]["c"],
+        c=config["restore"]["c_rough"],
+        confidence_z=config["restore"]["confidence_z"],
         tol=config["restore"]["tol"],
         max_iter=config["restore"]["max_iter"],
     script:
@@ -78,7 +79,9 @@ checkpoint cluster:
 rule refine:
     input:
         matrix="results/matrix/high.npz",
+        rough="results/restore_rough/high.npz",
         clusters="results/cluster/clusters.npz",
+        template="results/template/template.npz",
         code=code_for("scripts/refine.py"),
     output:
         "results/refine/cluster_{cluster}.npz",
@@ -96,5 +99,6 @@ rule refine:
         c=config["restore"]["c"],
         tol=config["restore"]["tol"],
         max_iter=config["restore"]["max_iter"],
+        seed=config["seed"],
     script:
         "../scripts/refine.py"

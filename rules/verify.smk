@@ -37,7 +37,7 @@ rule verify:
         n_damaged=config["verify"]["n_damaged"],
         fraction=config["verify"]["fraction"],
         mode=config["verify"]["mode"],
-        c=config["restore"]["c"],
+        c=config["verify"]["c"],
         seed=config["seed"],
     script:
         "../scripts/verify.py"

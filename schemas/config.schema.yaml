@@ -18,8 +18,10 @@ properties:
   template:
     type: string
     description: >-
-      Template sample id, or `auto`: the sample with the most points (vertices, contour points
-      or foreground pixels) among those not scheduled for damage; ties go to the first in the sheet.
+      Template sample id, or `auto`: chosen by group consensus (rule choose_template, results
+      in results/template/choice.tsv): the sample whose median distance to the other samples,
+      each rigidly aligned to it, is smallest, i.e. the most typical and complete one; point
+      counts and file sizes play no part. In a group with meshes only a mesh can be chosen.
     default: auto
   roi:
     description: >-
@@ -57,15 +59,23 @@ properties:
     default: {}
     properties:
       low:
-        type: integer
-        minimum: 10
-        description: Points of the low-resolution template (rough restoration and clustering).
-        default: 1000
+        description: >-
+          Points of the low-resolution template (rough restoration and clustering); `auto`: a
+          quarter of the high resolution, at least 100.
+        oneOf:
+          - {type: integer, minimum: 10}
+          - {type: string, enum: [auto]}
+        default: auto
       high:
-        type: integer
-        minimum: 10
-        description: Points of the high-resolution template (refinement and export); the paper uses 10,000.
-        default: 10000
+        description: >-
+          Points of the high-resolution template (refinement and export); `auto`: 1,000 for 2D
+          outlines (resampled along the arc length, whatever the outline's own number of points)
+          and 10,000 (the paper's number) for 3D surfaces, at most the 3D template's own number
+          of points.
+        oneOf:
+          - {type: integer, minimum: 10}
+          - {type: string, enum: [auto]}
+        default: auto
       sample_max:
         type: integer
         minimum: 100
@@ -113,15 +123,21 @@ properties:
     properties:
       method:
         type: string
-        enum: [cpd, mls, contour, none]
+        enum: [auto, outline, cpd, mls, contour, none]
         description: >-
-          Deformation of the template: `cpd` (coherent point drift, Myronenko and Song 2010),
+          Correspondence model. `auto`: `outline` for 2D shapes, `cpd` for 3D. `outline` (2D):
+          cyclic order-preserving matching of the closed outlines by inner-distance shape
+          context and turning angles, then locally rigid refinement; robust to articulation,
+          rotation, mirror images, start point and density; it re-aligns the sample itself
+          (a reflection included) and null points are exactly the template points whose
+          counterpart lies in a gap of the outline. Deformation of the template:
+          `cpd` (coherent point drift, Myronenko and Song 2010),
           `mls` (the paper's moving-least-squares affine deformation, Eq. 9, with geodesic
           weights on the template mesh and automatic control points; slower), `contour` (2D
           only: order-preserving contour matching guiding the MLS deformation with arc-length
           weights, started from CPD with the keys below, Sec. 5.1; the partners are then
           found in contour order too), or `none` (rigid only).
-        default: cpd
+        default: auto
       max_distance:
         type: number
         exclusiveMinimum: 0
@@ -185,22 +201,37 @@ properties:
     default: {}
     properties:
       c:
+        description: >-
+          c of lambda = c / sqrt(max(m, n)), m the length of a shape vector and n the number of
+          samples (Sec. 3.4.2 writes c / sqrt(m); m > n for shape matrices), for the refined
+          restoration of each cluster. Larger c keeps more of each sample's individual shape.
+          `auto`: chosen per refinement group from `c_grid`-like candidates (0.5 to 5) by
+          restoring regions held out of its most complete samples
+          (intrashape.restore.choose_c).
+        oneOf:
+          - {type: number, exclusiveMinimum: 0}
+          - {type: string, enum: [auto]}
+        default: auto
+      c_rough:
         type: number
         exclusiveMinimum: 0
         description: >-
-          lambda = c / sqrt(max(m, n)), m the length of a shape vector and n the number of
-          samples (Sec. 3.4.2 writes c / sqrt(m); m > n for shape matrices), for the refined
-          restoration (and the verification and parameter studies). Larger c keeps more of
-          each sample's individual shape, and more of its damage.
+          c of the rough restoration of the whole group (at both resolutions): its errors
+          decide which measured points do not fit the group (corruptions, treated as missing
+          by the refinement) and its shapes feed the clustering. The paper's value 1 keeps
+          the estimate's rank below the number of samples, so that corruptions show.
         default: 1.0
-      c_rough:
-        type: [number, "null"]
-        exclusiveMinimum: 0
+      confidence_z:
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        maxItems: 2
         description: >-
-          c of the rough restoration that feeds the clustering; null uses `c`. A smaller value
-          keeps what the group shares and less of each sample's damage, so damaged samples do
-          not cluster apart.
-        default: null
+          [low, high] in robust standard deviations of the group's errors at the same
+          template point: a measured point whose rough-restoration error is below `low` is
+          kept (confidence 0), above `high` replaced by the restoration (confidence 1), linear
+          in between (Sec. 4.1.2; intrashape.merge.group_confidence).
+        default: [3.0, 6.0]
       tol:
         type: number
         exclusiveMinimum: 0
@@ -286,6 +317,11 @@ properties:
     additionalProperties: false
     default: {}
     properties:
+      c:
+        type: number
+        exclusiveMinimum: 0
+        description: c of lambda = c / sqrt(max(m, n)) for the plain and masked RPCA of the study.
+        default: 2.0
       n_originals:
         type: integer
         minimum: 2

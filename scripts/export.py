@@ -2,13 +2,7 @@
 
 from typing import TYPE_CHECKING
 
-from intrashape.artifacts import (
-    AlignmentRecord,
-    MatchRecord,
-    NormalizedShape,
-    RefinementRecord,
-    TemplateRecord,
-)
+from intrashape.artifacts import MatchRecord, NormalizedShape, RefinementRecord, TemplateRecord
 from intrashape.io import write_shape
 from intrashape.logs import rule_logger
 from intrashape.stages.export import export, image_size
@@ -18,17 +12,17 @@ if TYPE_CHECKING:
 
 sample, inp = snakemake.wildcards.sample, snakemake.input
 log = rule_logger(snakemake.log[0], f"export[{sample}]")
-normalized = NormalizedShape.load(inp.sample)
+normalized, template = NormalizedShape.load(inp.sample), TemplateRecord.load(inp.template)
 record = export(
     RefinementRecord.load(inp.refined),
     MatchRecord.load(inp.matched),
     normalized,
-    AlignmentRecord.load(inp.aligned),
+    template,
     sample=sample,
     merge=snakemake.params.merge,
     log=log,
 )
-faces = TemplateRecord.load(inp.template).high_faces
+faces = template.high_faces
 for path in snakemake.output.shapes:
     size = (
         None

@@ -2,7 +2,7 @@
 
 from typing import TYPE_CHECKING
 
-from intrashape.artifacts import ClusterRecord, MatrixRecord
+from intrashape.artifacts import ClusterRecord, MatrixRecord, RoughRecord, TemplateRecord
 from intrashape.logs import rule_logger, stage_errors
 from intrashape.stages.restore import refine
 
@@ -11,12 +11,18 @@ if TYPE_CHECKING:
 
 cluster, params = int(snakemake.wildcards.cluster), snakemake.params
 log = rule_logger(snakemake.log[0], f"refine[{cluster}]")
-matrix, clusters = (
-    MatrixRecord.load(snakemake.input.matrix),
-    ClusterRecord.load(snakemake.input.clusters),
-)
+inp = snakemake.input
 with stage_errors(log, f"refinement of cluster {cluster}"):
     record = refine(
-        matrix, clusters, cluster, c=params.c, tol=params.tol, max_iter=params.max_iter, log=log
+        MatrixRecord.load(inp.matrix),
+        RoughRecord.load(inp.rough),
+        ClusterRecord.load(inp.clusters),
+        TemplateRecord.load(inp.template),
+        cluster,
+        c=params.c,
+        tol=params.tol,
+        max_iter=params.max_iter,
+        seed=params.seed,
+        log=log,
     )
 record.save(snakemake.output[0])

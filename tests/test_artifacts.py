@@ -64,6 +64,7 @@ def test_declared_dtypes_and_required_fields_are_enforced(tmp_path):
         high_points=None,
         high_observed=np.ones(3, bool),
         high_distance=np.zeros(3),
+        to_template=np.eye(3),
     )
     with pytest.raises(ArtifactError, match="high_points is required"):
         rec.save(tmp_path / "m.npz")

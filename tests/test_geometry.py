@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from intrashape.geometry.curves import contour_arclength, contour_distances
 from intrashape.geometry.geodesic import SurfaceDistance, geodesic_distances
@@ -106,3 +107,24 @@ def test_bad_inputs():
         contour_arclength(np.zeros((2, 2)))
     with pytest.raises(ValueError, match="rings"):
         mesh_graph(v, f, rings=0)
+
+
+def test_cloud_projection_removes_the_noise_of_the_nearest_point(rng):
+    from intrashape.geometry.clouds import project_to_cloud
+
+    # a unit sphere sampled by 20,000 points with noise 0.5 % of its radius per axis
+    cloud = rng.normal(size=(20000, 3))
+    cloud /= np.linalg.norm(cloud, axis=1, keepdims=True)
+    cloud += rng.normal(scale=0.005, size=cloud.shape)
+    queries = rng.normal(size=(500, 3))
+    queries /= np.linalg.norm(queries, axis=1, keepdims=True)
+    queries *= 1.0 + rng.uniform(-0.01, 0.01, size=(500, 1))  # slightly off the surface
+    foot, nearest = project_to_cloud(queries, cloud)
+    off_foot = np.abs(np.linalg.norm(foot, axis=1) - 1.0)
+    off_nearest = np.abs(np.linalg.norm(cloud[cKDTree(cloud).query(queries)[1]], axis=1) - 1.0)
+    assert off_foot.mean() < 0.5 * off_nearest.mean()
+    # the foot stays where the query is along the surface (no snapping to a sample point)
+    radial = queries / np.linalg.norm(queries, axis=1, keepdims=True)
+    tangential = foot - np.einsum("ij,ij->i", foot, radial)[:, None] * radial
+    assert np.percentile(np.linalg.norm(tangential, axis=1), 95) < 0.01
+    assert np.allclose(nearest, cKDTree(cloud).query(queries)[0])

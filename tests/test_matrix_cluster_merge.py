@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from intrashape.cluster import cluster_restorations, cluster_shapes, enlarge_clusters
 from intrashape.matrix import point_mask, stack, unstack
-from intrashape.merge import merge_points, point_confidence
+from intrashape.merge import blend, group_confidence, harmonic_extension
 
 
 def test_stack_unstack_round_trip(rng):
@@ -63,17 +64,38 @@ def test_flagged_samples_join_nearest_cluster_but_stay_out_of_the_hierarchy(rng)
     assert all(7 not in g for g in result.groups.values())
 
 
-def test_confidence_and_merge(rng):
-    E = rng.normal(scale=0.01, size=(200, 3))  # individual shape: small, everywhere
-    E[0] = [0.5, 0.0, 0.0]  # a corrupted observed point
-    observed = np.ones(200, bool)
-    observed[1] = False  # a missing point
-    conf = point_confidence(E, observed)
-    assert conf[0] == 1 and conf[1] == 1
-    assert np.mean(conf[2:] == 0) > 0.95
-    restored = np.ones((200, 2))
-    measured = np.zeros((200, 2))
-    merged = merge_points(restored, measured, conf)
-    assert np.allclose(merged[:, 0], conf)
+def test_group_confidence_flags_what_is_unusual_for_the_point_in_the_group(rng):
+    # 200 points x 10 samples; point 0 varies a lot in every sample (individual shape),
+    # sample 3 is corrupt at point 5 only, point 7 is missing in sample 2
+    E = np.abs(rng.normal(scale=0.01, size=(200, 10)))
+    E[0] = np.abs(rng.normal(scale=0.2, size=10))
+    E[5, 3] = 0.5
+    observed = np.ones((200, 10), bool)
+    observed[7, 2] = False
+    conf = group_confidence(E, observed)
+    assert conf[5, 3] == 1 and conf[7, 2] == 1
+    assert np.all(conf[0] < 1)  # large everywhere in the group: not corruption
+    others = np.ones_like(conf, bool)
+    others[[5, 7], [3, 2]] = False
+    assert np.mean(conf[others] == 0) > 0.98
     with pytest.raises(ValueError, match="low < high"):
-        point_confidence(E, observed, low=3, high=2)
+        group_confidence(E, observed, low=3, high=2)
+
+
+def test_harmonic_extension_is_linear_on_a_path():
+    # a path graph 0-1-2-3-4 with the ends known: the harmonic interpolant is linear
+    graph = sp.diags([np.ones(4), np.ones(4)], [1, -1], shape=(5, 5))
+    values = np.array([[0.0], [9], [9], [9], [4.0]])
+    known = np.array([True, False, False, False, True])
+    assert np.allclose(harmonic_extension(values, known, graph).ravel(), [0, 1, 2, 3, 4])
+
+
+def test_blend_meets_the_measurement_without_a_seam():
+    graph = sp.diags([np.ones(9), np.ones(9)], [1, -1], shape=(10, 10))
+    measured = np.column_stack([np.arange(10.0), np.ones(10)])
+    restored = measured + [0.0, 0.5]  # the group estimate is offset by the individual shape
+    confidence = np.zeros(10)
+    confidence[4:7] = 1.0
+    merged = blend(measured, restored, confidence, graph)
+    assert np.allclose(merged, measured)  # the offset is carried into the replaced points
+    assert np.allclose(blend(measured, restored, confidence)[4:7], restored[4:7])

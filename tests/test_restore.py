@@ -56,10 +56,14 @@ def test_sample_restoration_maps_back_to_input_coordinates(rng):
     d[:3] += 1.0  # one corrupted observed point
     observed = np.ones(30, bool)
     observed[27:] = False  # one missing point
+    exported = np.where(np.arange(30) < 3, a, d)  # the corrupt point replaced, the rest kept
+    confidence = np.r_[1.0, np.zeros(8), 1.0]
     to_input = Similarity(np.eye(3), 10.0, np.array([1.0, 2.0, 3.0]))
-    out = sample_restoration(a, d, observed, 3, to_input)
-    assert out.confidence[0] > 0.99 and out.confidence[-1] == 1.0
-    assert np.allclose(out.points[0], to_input.apply(a[:3].reshape(1, 3))[0], atol=1e-6)
+    out = sample_restoration(a, d, observed, exported, confidence, 3, to_input)
+    assert np.allclose(out.points, to_input.apply(exported.reshape(-1, 3)))
     assert np.allclose(out.restored, to_input.apply(a.reshape(-1, 3)))
+    assert np.allclose(out.measured, to_input.apply(d.reshape(-1, 3)))
+    assert out.observed.tolist() == [True] * 9 + [False]
+    assert np.array_equal(out.confidence, confidence)
     res = relative_residual((d - a)[:, None], np.repeat(observed, 1)[:, None], d[:, None])
     assert res[0] > 0

@@ -28,7 +28,7 @@ def test_valid_sheet_resolves_paths_dim_and_template(tmp_path):
     assert sheet.original_path("a") == str(tmp_path / "a.ply")
     assert sheet.group_path("a", DAMAGED) == "results/damaged/a.ply"
     assert sheet.group_path("f18", DAMAGED).endswith("f18.ply")
-    assert sheet.template == "f18"  # all tie on points; the damaged one is not eligible
+    assert sheet.template == ""  # auto: the choose_template rule decides by consensus
 
 
 @pytest.mark.parametrize(
@@ -85,7 +85,7 @@ def test_point_cloud_template_in_a_group_of_meshes_is_rejected(tmp_path):
         out = tmp_path / f"c{k}.xyz"
         out.write_text("\n".join(" ".join(map(str, p)) for p in read_shape(mesh).points))
         clouds.append((f"c{k}", out))
-    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, clouds), schema=SCHEMA)
+    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, clouds), schema=SCHEMA, template="c0")
     assert sheet.template == "c0"
 
 

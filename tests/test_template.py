@@ -2,19 +2,57 @@ import numpy as np
 import pytest
 from conftest import BUTTERFLIES, FACES
 
+from intrashape.damage import damage_shape
 from intrashape.geometry.curves import resample_contour
 from intrashape.geometry.sampling import farthest_point_sample
 from intrashape.io import read_shape
 from intrashape.normalize import normalize_points
-from intrashape.template import choose_template, roi_mask, sample_template
+from intrashape.template import consensus_template, roi_mask, sample_template
 
 
-def test_auto_template_is_the_most_complete_eligible_sample():
-    counts = {"a": 10, "b": 30, "c": 30, "d": 50}
-    assert choose_template(counts, exclude=["d"]) == "b"  # tie goes to the first in the sheet
-    assert choose_template(counts) == "d"
-    with pytest.raises(ValueError, match="no sample"):
-        choose_template({"a": 1}, exclude=["a"])
+def test_consensus_template_is_never_the_damaged_densest_sample():
+    # six real butterflies; the one that is the median-ranked consensus otherwise is cut by
+    # 30 % and resampled to 5x the points of any other: neither damage nor density may win
+    shapes = []
+    for k in range(1, 7):
+        pts = resample_contour(read_shape(BUTTERFLIES / f"butterfly-{k}.gif").points, 400)
+        shapes.append(normalize_points(pts).points)
+    clean = consensus_template([(p, None) for p in shapes], seed=0)
+    assert np.isfinite(clean.score[clean.index])
+    hit = clean.index
+    bad = damage_shape(
+        shapes[hit], fraction=0.3, mode="cut", ordered=True, rng=np.random.default_rng(3)
+    )
+    shapes[hit] = normalize_points(resample_contour(bad.points, 2000)).points
+    choice = consensus_template([(p, None) for p in shapes], seed=0)
+    assert choice.index != hit
+    assert choice.score[hit] > choice.score[choice.index]
+    # candidates restrict the choice; fewer than two shapes cannot be judged
+    only = consensus_template([(p, None) for p in shapes], candidates=[hit, 5], seed=0)
+    assert only.index in (hit, 5)
+    with pytest.raises(ValueError, match="at least 2"):
+        consensus_template([(shapes[0], None)])
+
+
+def test_auto_resolution_is_not_capped_by_a_short_outline():
+    from intrashape.artifacts import NormalizedShape
+    from intrashape.stages.template import resolutions
+
+    def shape(n, dim, kind):
+        return NormalizedShape(
+            points=np.random.default_rng(0).normal(size=(n, dim)),
+            faces=None,
+            to_normalized=np.eye(dim + 1),
+            rms_radius=1.0,
+            kind=kind,
+            source="synthetic",
+            image_shape=None,
+        )
+
+    wing = shape(100, 2, "contour")
+    assert resolutions(wing, "auto", "auto") == (250, 1000)
+    cloud = shape(3000, 3, "cloud")
+    assert resolutions(cloud, "auto", "auto") == (750, 3000)  # a 3D scan caps it
 
 
 def test_contour_resampling_is_uniform_in_arc_length():

@@ -224,21 +224,28 @@ def test_editing_a_module_reruns_exactly_the_rules_that_import_it(copied_run, mo
 
 
 def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run):
+    # the last test of this module's run: it adds b9 for real (the template choice is a
+    # checkpoint, so a dry run cannot list the jobs after it)
     workdir, rows = butterfly_run
     proc = snakemake(workdir, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
+    choice = workdir / "results" / "template" / "choice.tsv"
+    before = pd.read_csv(choice, sep="\t").set_index("sample")["chosen"].idxmax()
+    template_mtime = (workdir / "results" / "template" / "template.npz").stat().st_mtime
     sheet = workdir / "samples.tsv"
-    original = sheet.read_text()
-    try:
-        sheet.write_text(original + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
-        jobs = jobs_by_rule(snakemake(workdir, "-n").stdout)
-    finally:
-        sheet.write_text(original)
+    sheet.write_text(sheet.read_text() + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
+    proc = snakemake(workdir)
+    jobs = jobs_by_rule(proc.stdout + proc.stderr)
     per_sample = {(r, s) for r, s in jobs if r in {"damage", "normalize", "align", "match"}}
     assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
     rules = {r for r, _ in jobs}
-    assert {"assemble", "restore_rough", "cluster"} <= rules
+    assert {"choose_template", "assemble", "restore_rough", "cluster"} <= rules
+    # b9 does not change the consensus of b1..b7, so the template and the others' matches stay
+    table = pd.read_csv(choice, sep="\t").set_index("sample")
+    assert table["chosen"].idxmax() == before and "b9" in table.index
     assert "template" not in rules
+    assert (workdir / "results" / "template" / "template.npz").stat().st_mtime == template_mtime
+    assert (workdir / "results" / "restored" / "b9.csv").exists()
 
 
 FACES_CONFIG = """
@@ -404,13 +411,17 @@ def test_mls_uses_sheet_landmarks_as_control_points(tmp_path):
     assert homologous_error(tmp_path / "wrong", "f36") > 3 * right
 
 
-def test_contour_method_is_rejected_for_3d_at_dag_build(tmp_path):
+@pytest.mark.parametrize(
+    "method, message",
+    [("contour", "registers ordered 2D contours"), ("outline", "matches closed 2D outlines")],
+)
+def test_2d_methods_are_rejected_for_3d_at_dag_build(tmp_path, method, message):
     rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:4]]
-    write_scenario(tmp_path, rows, "match: {method: contour}\n")
+    write_scenario(tmp_path, rows, f"match: {{method: {method}}}\n")
     proc = snakemake(tmp_path, "-n", check=False)
     assert proc.returncode != 0
     out = proc.stdout + proc.stderr
-    assert "registers 2D contours" in out and "holds 3D shapes" in out
+    assert message in out and "holds 3D shapes" in out
 
 
 def partners_on_the_refill(workdir, method):

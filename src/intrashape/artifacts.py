@@ -16,7 +16,7 @@ record                written by rule      holds
 ``AlignmentRecord``   ``align``            the rigid alignment to the template
 ``MatchRecord``       ``match``            partners and null points at both resolutions
 ``MatrixRecord``      ``assemble``         D, Omega and the ordered sample ids
-``RoughRecord``       ``restore_rough``    the rough restoration of all samples
+``RoughRecord``       ``restore_rough``    rough restoration of all samples, confidence
 ``ClusterRecord``     ``cluster``          clusters, dendrogram and refinement groups
 ``RefinementRecord``  ``refine``           one cluster's restoration at high resolution
 ``RestoredRecord``    ``export``           a restored sample in its input coordinates
@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 #: Layout version of every record; bump it when a record's keys or dtypes change.
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 
 _DTYPES = {"f": np.float64, "i": np.int64, "b": np.bool_, "U": np.str_}
 _KINDS = {"f": "fiub", "i": "iub", "b": "b", "U": "U"}
@@ -201,6 +201,18 @@ class TemplateRecord(Artifact):
         """Sampling points at ``res`` ("low" or "high")."""
         return {"low": self.low_points, "high": self.high_points}[res]
 
+    def graph(self, res: str):
+        """Neighbour graph of the sampling points at ``res`` (:func:`neighbour_graph`).
+
+        Mesh edges (high resolution of a mesh template), the contour ring (2D) or nearest
+        neighbours (point clouds).
+        """
+        from intrashape.geometry.meshes import neighbour_graph
+
+        points = self.points_at(res)
+        faces = self.high_faces if res == "high" else None
+        return neighbour_graph(points, faces, ordered=points.shape[1] == 2)
+
 
 @dataclass(frozen=True, kw_only=True)
 class AlignmentRecord(Artifact):
@@ -221,16 +233,27 @@ class AlignmentRecord(Artifact):
 
 @dataclass(frozen=True, kw_only=True)
 class MatchRecord(Artifact):
-    """The template's partners on a sample at both resolutions (Alg. 1), null points substituted."""
+    """The template's partners on a sample at both resolutions (Alg. 1), null points substituted.
+
+    The partners are in the template frame reached by ``to_template`` from the normalised
+    sample: the rigid alignment, followed by the correspondence model's own re-alignment
+    where it has one (the outline model's similarity, a reflection included).
+    """
 
     deform_converged: bool = spec("b")
     deform_message: str = spec("U")
+    to_template: np.ndarray = spec("f", 2)
     low_points: np.ndarray = spec("f", 2)
     low_observed: np.ndarray = spec("b", 1)
     low_distance: np.ndarray = spec("f", 1)
     high_points: np.ndarray = spec("f", 2)
     high_observed: np.ndarray = spec("b", 1)
     high_distance: np.ndarray = spec("f", 1)
+
+    @property
+    def transform(self) -> Similarity:
+        """Normalised sample frame -> the template frame of the partners."""
+        return Similarity.from_matrix(self.to_template)
 
     def points(self, res: str) -> np.ndarray:
         """Corresponded points at ``res`` ("low" or "high")."""
@@ -265,15 +288,26 @@ class MatrixRecord(Artifact):
 
 @dataclass(frozen=True, kw_only=True)
 class RoughRecord(Artifact):
-    """The rough restoration of all samples at low resolution (Eq. 15)."""
+    """The rough restoration of all samples at one resolution (Eq. 15, Sec. 4.1.1).
+
+    ``confidence`` (n_points, n_samples): weight of the restoration per point
+    (:func:`intrashape.restore.screen_group`); 1 where nothing was measured, near 1 where the
+    measurement does not fit the group (a corruption), 0 where it does.
+    """
 
     A: np.ndarray = spec("f", 2)
     E: np.ndarray = spec("f", 2)
+    confidence: np.ndarray = spec("f", 2)
     sample_ids: np.ndarray = spec("U", 1)
     flagged: np.ndarray = spec("b", 1)
+    c: float = spec("f")
     iterations: int = spec("i")
     converged: bool = spec("b")
     rank: int = spec("i")
+
+    def trusted(self) -> np.ndarray:
+        """(n_points, n_samples) weight of each measured point: ``1 - confidence``."""
+        return 1.0 - self.confidence
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -322,12 +356,32 @@ class ClusterRecord(Artifact):
 
 @dataclass(frozen=True, kw_only=True)
 class RefinementRecord(Artifact):
-    """One cluster's restoration at high resolution: its members' columns of A and E."""
+    """One cluster's restoration at high resolution: its members' columns of A and E.
+
+    ``repaired`` (like A, one column a member): the exported shape in the template frame, each
+    damaged region repaired by the fill that validated best (:mod:`intrashape.repair`);
+    ``confidence`` and ``method`` (n_points, n_members): 1 where the repair replaced the
+    measurement, and which fill (0 kept, 1 group, 2 local, 3 smooth); ``reliable`` and
+    ``predicted_error`` per member. Points whose rough-restoration confidence is >= 0.5 were
+    left out of Omega (treated as missing). ``c`` is
+    the value used, chosen from ``c_grid`` by the held-out errors ``c_error`` when
+    ``restore.c`` is ``auto`` (:func:`intrashape.restore.choose_c`); ``smooth_error`` is the
+    held-out error of a smooth fill (NaN when c was given).
+    """
 
     A: np.ndarray = spec("f", 2)
     E: np.ndarray = spec("f", 2)
+    repaired: np.ndarray = spec("f", 2)
+    confidence: np.ndarray = spec("f", 2)
+    method: np.ndarray = spec("i", 2)
+    reliable: np.ndarray = spec("b", 1)
+    predicted_error: np.ndarray = spec("f", 1)
     sample_ids: np.ndarray = spec("U", 1)
     group: np.ndarray = spec("U", 1)
+    c: float = spec("f")
+    c_grid: np.ndarray = spec("f", 1)
+    c_error: np.ndarray = spec("f", 1)
+    smooth_error: float = spec("f")
     iterations: int = spec("i")
     converged: bool = spec("b")
     rank: int = spec("i")

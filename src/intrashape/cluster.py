@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.cluster import hierarchy
+from scipy.spatial.distance import squareform
 
 from intrashape.validate import check_choice
 
@@ -36,9 +37,41 @@ class Clustering:
     cut_height: float
 
 
+def masked_distances(X: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Euclidean distances between shape vectors over the entries both samples trust.
+
+    Parameters
+    ----------
+    X : (n_samples, n_features) float array
+    weights : (n_samples, n_features) float array in [0, 1]
+        Trust in each entry (1: measured and fitting the group; 0: missing or corrupted).
+
+    Returns
+    -------
+    (n_samples, n_samples) float array
+        ``d_ij = sqrt(n_features sum_k w_ik w_jk (x_ik - x_jk)^2 / sum_k w_ik w_jk)``: the
+        Euclidean distance of the full vectors when every weight is 1, and otherwise its
+        estimate from the entries both trust, so that two samples damaged in the same place
+        are not close because of their restorations (Sec. 4.1: "raw 3D measurements should not
+        be used ... since some of them may be incomplete").
+    """
+    X = np.asarray(X, dtype=float)
+    W = np.clip(np.asarray(weights, dtype=float), 0.0, 1.0)
+    if W.shape != X.shape:
+        raise ValueError(f"weights must have the shape of X {X.shape}, got {W.shape}")
+    wx, wx2 = W * X, W * X * X
+    num = wx2 @ W.T - 2.0 * (wx @ wx.T) + W @ wx2.T
+    den = W @ W.T
+    d2 = X.shape[1] * np.maximum(num, 0.0) / np.maximum(den, 1e-12)
+    d2[den <= 1e-12] = np.inf
+    np.fill_diagonal(d2, 0.0)
+    return np.sqrt(d2)
+
+
 def cluster_shapes(
     X: np.ndarray,
     *,
+    weights: np.ndarray | None = None,
     method: str = "average",
     n_clusters: int | None = None,
     height: float | None = None,
@@ -49,6 +82,9 @@ def cluster_shapes(
     ----------
     X : (n_samples, n_features) float array
         One row a roughly restored shape vector (a column of A from the rough restoration).
+    weights : (n_samples, n_features) float array, optional
+        Trust per entry: distances over the entries both samples trust
+        (:func:`masked_distances`); None is the plain Euclidean distance.
     method : str
         Linkage, one of ``LINKAGES``.
     n_clusters : int, optional
@@ -73,7 +109,12 @@ def cluster_shapes(
     check_choice(method, "linkage", LINKAGES)
     if (n_clusters is None) == (height is None):
         raise ValueError("give exactly one of n_clusters and height")
-    linkage = hierarchy.linkage(X, method=method, metric="euclidean")
+    if weights is None:
+        linkage = hierarchy.linkage(X, method=method, metric="euclidean")
+    else:
+        d = masked_distances(X, weights)
+        d[~np.isfinite(d)] = np.nanmax(np.where(np.isfinite(d), d, np.nan)) * 2.0
+        linkage = hierarchy.linkage(squareform(d, checks=False), method=method)
     if n_clusters is not None:
         if not 1 <= n_clusters <= len(X):
             raise ValueError(f"n_clusters must be in [1, {len(X)}], got {n_clusters}")
@@ -179,6 +220,7 @@ def cluster_restorations(
     X: np.ndarray,
     flagged: np.ndarray | None = None,
     *,
+    weights: np.ndarray | None = None,
     method: str = "average",
     n_clusters: int | None = 2,
     height: float | None = None,
@@ -193,6 +235,8 @@ def cluster_restorations(
     flagged : (n_samples,) bool array, optional
         Samples kept out of the hierarchy (restored from the rest of the group); each joins the
         cluster of the unflagged sample nearest to it.
+    weights : (n_samples, n_features) float array, optional
+        Trust per entry (:func:`masked_distances`).
     method, n_clusters, height
         See :func:`cluster_shapes`; ``height`` wins when both are given. ``n_clusters`` is
         capped at the number of unflagged samples.
@@ -206,17 +250,20 @@ def cluster_restorations(
     X = np.asarray(X, dtype=float)
     flagged = np.zeros(len(X), dtype=bool) if flagged is None else np.asarray(flagged, bool)
     members = np.flatnonzero(~flagged)
+    w = None if weights is None else np.asarray(weights, dtype=float)[members]
     if height is not None:
-        clustering = cluster_shapes(X[members], method=method, height=height)
+        clustering = cluster_shapes(X[members], weights=w, method=method, height=height)
     else:
         clustering = cluster_shapes(
-            X[members], method=method, n_clusters=min(int(n_clusters), len(members))
+            X[members], weights=w, method=method, n_clusters=min(int(n_clusters), len(members))
         )
     labels = np.zeros(len(X), dtype=np.int64)
     labels[members] = clustering.labels
-    for k in np.flatnonzero(flagged):
-        nearest = members[np.argmin(np.linalg.norm(X[members] - X[k], axis=1))]
-        labels[k] = labels[nearest]
+    if flagged.any():
+        full = np.ones_like(X) if weights is None else np.asarray(weights, dtype=float)
+        d = masked_distances(X, full)
+        for k in np.flatnonzero(flagged):
+            labels[k] = labels[members[np.argmin(d[k, members])]]
     local = enlarge_clusters(clustering.linkage, clustering.labels, min_size)
     groups = {label: members[idx] for label, idx in local.items()}
     return GroupClustering(clustering, members, labels, groups)

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
 from intrashape.contour import order_preserving_match
+from intrashape.geometry.clouds import project_to_cloud
 from intrashape.geometry.meshes import densify_surface
 from intrashape.validate import (
     check_choice,
@@ -71,7 +72,10 @@ def match_points(
     With ``sample_faces`` the partner is the nearest point of the sample's surface, not only of
     its vertices: the triangles are covered by a barycentric grid fine enough (a quarter of
     ``max_distance``) that a coarse scan does not turn its vertex spacing into false null
-    points.
+    points. A 3D point cloud (no faces) is a noisy sampling of a surface: the partner is the
+    foot point on the plane of the nearby cloud points
+    (:func:`intrashape.geometry.clouds.project_to_cloud`), not the nearest noisy point, and the
+    null test uses the distance to the nearest point.
 
     Parameters
     ----------
@@ -117,9 +121,13 @@ def match_points(
         )
         index = cKDTree(sample_points).query(points)[1]
         return Correspondence(points, observed, distance, index)
-    distance, index = cKDTree(sample_points).query(deformed_template)
+    tree = cKDTree(sample_points)
+    distance, index = tree.query(deformed_template)
     observed = distance <= max_distance
-    points = np.where(observed[:, None], sample_points[index], deformed_template)
+    partners = sample_points[index]
+    if sample_points.shape[1] == 3 and sample_faces is None and len(sample_points) >= 3:
+        partners = project_to_cloud(deformed_template, sample_points, tree=tree)[0]
+    points = np.where(observed[:, None], partners, deformed_template)
     return Correspondence(points, observed, distance, index)
 
 

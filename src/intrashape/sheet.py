@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from intrashape.io import count_points, has_faces
-from intrashape.template import choose_template
+from intrashape.io import has_faces
 
 #: Extensions by dimension, and the format a damaged copy is written in.
 EXTENSIONS_2D = {
@@ -46,7 +45,8 @@ class SampleSheet:
     damaged : list of str
         Samples replaced in the group by a synthetic damaged copy.
     template : str
-        Template sample id (``auto`` resolved).
+        The configured template sample id; "" for ``auto`` (chosen by the group, see
+        :func:`intrashape.template.consensus_template`).
     damage_mode : str
         The damage mode of the damaged copies (decides a 2D copy's format).
     """
@@ -179,16 +179,9 @@ class SampleSheet:
             raise SheetError(f"config damage.samples: {missing} not in sample sheet {path}")
         sheet = cls(table, dims.pop(), list(damaged), damage_mode=damage_mode)
         if template == "auto":
-            counts = {}
-            for sample, file in zip(ids, absolute, strict=True):
-                if sample in damaged:
-                    continue
-                try:
-                    counts[sample] = count_points(file)
-                except ValueError as err:
-                    raise SheetError(f"sample sheet {path}: sample {sample!r}: {err}") from None
-            sheet.template = choose_template(counts)
-        elif template not in ids:
+            sheet.template = ""  # chosen by group consensus, by the choose_template rule
+            return sheet
+        if template not in ids:
             raise SheetError(f"config template: {template!r} is not a sample of {path}")
         elif template in damaged:
             raise SheetError(f"config template: {template!r} is scheduled for damage")
@@ -219,6 +212,18 @@ class SampleSheet:
     def original_path(self, sample) -> str:
         """The sample's file as listed in the sheet."""
         return self._row(sample)["path"]
+
+    @property
+    def restored_formats(self) -> list[str]:
+        """Formats a restored sample is exported in.
+
+        ply (3D); csv, and png when the group holds silhouette images (a png of a contour
+        given as coordinates has no image size).
+        """
+        if self.dim == 3:
+            return ["ply"]
+        images = any(EXTENSIONS_2D[Path(p).suffix.lower()] == "png" for p in self.table["path"])
+        return ["csv", "png"] if images else ["csv"]
 
     def damaged_format(self, sample) -> str:
         """Extension of the sample's damaged copy: ply (3D), csv (contour) or png (image).

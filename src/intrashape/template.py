@@ -11,46 +11,150 @@ References
 
 from __future__ import annotations
 
-import numpy as np
+from dataclasses import dataclass
 
-from intrashape.geometry.curves import resample_contour
-from intrashape.geometry.meshes import crop_mesh, remesh_uniform
+import numpy as np
+from scipy.spatial import cKDTree
+
+from intrashape.align import align_rigid
+from intrashape.geometry.curves import contour_gaps, resample_contour, resample_outline
+from intrashape.geometry.meshes import crop_mesh, densify_surface, remesh_uniform
 from intrashape.geometry.sampling import farthest_point_sample
 from intrashape.geometry.surface import Surface
 
-__all__ = ["choose_template", "roi_mask", "sample_template"]
+__all__ = ["TemplateChoice", "consensus_template", "roi_mask", "sample_template"]
 
 
-def choose_template(point_counts: dict[str, int], exclude=()) -> str:
-    """The ``auto`` template: the sample with the most points, ties broken by sheet order.
+@dataclass(frozen=True)
+class TemplateChoice:
+    """Result of :func:`consensus_template`.
+
+    Attributes
+    ----------
+    index : int
+        The chosen sample.
+    score : (n,) float array
+        Consensus score of every sample (NaN where it was not a final candidate): the median,
+        over the other samples, of their mean distance to it after rigid alignment, in RMS
+        radii. Lower is more typical and more complete.
+    coarse_score : (n,) float array
+        The same score in the frame of the provisional reference (every sample).
+    provisional : int
+        The provisional reference (medoid of the shape distributions).
+    """
+
+    index: int
+    score: np.ndarray
+    coarse_score: np.ndarray
+    provisional: int
+
+
+def _consensus_points(points, faces, n_points, seed):
+    """Evenly spread (n_points, dim) points of a normalised shape (2D gaps left empty)."""
+    if points.shape[1] == 2:
+        seg = np.linalg.norm(np.roll(points, -1, axis=0) - points, axis=1)
+        return resample_outline(points, float(seg[~contour_gaps(points)].sum()) / n_points)
+    dense = densify_surface(points, faces, subdivisions=2) if faces is not None else points
+    return dense[farthest_point_sample(dense, n_points, seed)]
+
+
+def _distance_histogram(points, bins=32):
+    d = np.linalg.norm(points[:, None] - points[None], axis=2)[np.triu_indices(len(points), 1)]
+    h, _ = np.histogram(d, bins=bins, range=(0.0, 4.0))  # unit RMS radius: distances < 4
+    return h / max(h.sum(), 1)
+
+
+def _aligned(moving, fixed, seed, mirror):
+    """``moving`` rigidly aligned to ``fixed`` (multi-start ICP; also its mirror image)."""
+    best = None
+    for flip in (1.0, -1.0) if mirror else (1.0,):
+        pts = moving * np.array([flip] + [1.0] * (moving.shape[1] - 1))
+        result = align_rigid(pts, fixed, max_iter=30, max_points=600, seed=seed)
+        if best is None or result.rms < best[0]:
+            best = (result.rms, result.transform.apply(pts))
+    return best[1]
+
+
+def consensus_template(
+    shapes,
+    *,
+    candidates=None,
+    n_points: int = 300,
+    n_final: int = 6,
+    mirror: bool | None = None,
+    seed: int = 0,
+) -> TemplateChoice:
+    """The template by group consensus: the most typical and complete sample (Sec. 3.2.1).
+
+    The paper picks "a relatively complete sample" by hand. Point counts or file sizes do not
+    say which one that is (a damaged scan may be the densest); the group does: a good template
+    is close to every other sample, and a damaged or odd one is far from most of them.
 
     Parameters
     ----------
-    point_counts : dict of str to int
-        Number of points (vertices, contour points or foreground pixels) per sample, in sheet
-        order. More points of the same acquisition means more surface: the "relatively
-        complete sample" the paper picks by hand.
-    exclude : iterable of str
-        Samples that may not be the template (e.g. the ones scheduled for synthetic damage).
+    shapes : sequence of (points, faces or None)
+        Every sample, normalised (Eq. 8): (n_i, dim) points and (m_i, 3) triangles or None.
+    candidates : sequence of int, optional
+        Samples that may be chosen (default all), e.g. only the meshes of a group that mixes
+        meshes and point clouds.
+    n_points : int
+        Points per shape for the comparison (evenly spread; gaps of 2D outlines stay empty).
+    n_final : int
+        Candidates scored with direct alignments of every sample to them.
+    mirror : bool, optional
+        Also align each sample's mirror image (default: True for 2D, False for 3D).
+    seed : int
 
     Returns
     -------
-    str
+    TemplateChoice
 
     Raises
     ------
     ValueError
-        If no candidate is left.
+        With fewer than 2 shapes or no candidate.
+
+    Notes
+    -----
+    Score of a candidate T: the median over the other samples j of the mean distance of j's
+    points to T's points after aligning j rigidly to T (:func:`intrashape.align.align_rigid`).
+    Every part of j that T lacks (a hole, a gap, a bite, an odd outline) adds to it, and the
+    median over j makes the score robust to the odd samples of the group. For speed, every
+    sample is first aligned to a provisional reference (the medoid of the distance
+    histograms, which need no alignment) and scored in that frame; the ``n_final`` best are
+    scored again with direct alignments, and the lowest score wins.
     """
-    exclude = set(exclude)
-    candidates = [
-        (count, -order, sid)
-        for order, (sid, count) in enumerate(point_counts.items())
-        if sid not in exclude
-    ]
-    if not candidates:
+    if len(shapes) < 2:
+        raise ValueError(f"need at least 2 shapes to choose a template, got {len(shapes)}")
+    n = len(shapes)
+    pool = list(range(n)) if candidates is None else [int(k) for k in candidates]
+    if not pool:
         raise ValueError("no sample is eligible as the template")
-    return max(candidates)[2]
+    pts = [_consensus_points(p, f, n_points, seed) for p, f in shapes]
+    mirror = pts[0].shape[1] == 2 if mirror is None else bool(mirror)
+    hist = np.array([_distance_histogram(p) for p in pts])
+    l1 = np.abs(hist[:, None] - hist[None]).sum(axis=2)
+    provisional = int(np.argmin(np.median(l1, axis=1)))
+    frame = [
+        p if j == provisional else _aligned(p, pts[provisional], seed, mirror)
+        for j, p in enumerate(pts)
+    ]
+    coarse = np.full(n, np.nan)
+    for t in pool:
+        tree = cKDTree(frame[t])
+        coarse[t] = np.median([tree.query(frame[j])[0].mean() for j in range(n) if j != t])
+    final = [pool[k] for k in np.argsort(coarse[pool], kind="stable")[: max(1, n_final)]]
+    score = np.full(n, np.nan)
+    for t in final:
+        tree = cKDTree(pts[t])
+        score[t] = np.median(
+            [
+                tree.query(_aligned(pts[j], pts[t], seed, mirror))[0].mean()
+                for j in range(n)
+                if j != t
+            ]
+        )
+    return TemplateChoice(int(np.nanargmin(score)), score, coarse, provisional)
 
 
 def roi_mask(points: np.ndarray, roi: dict | None) -> np.ndarray:

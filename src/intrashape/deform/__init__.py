@@ -8,6 +8,9 @@ Models (``match.method``), each one module registering a :class:`DeformationMode
                weights (Eq. 9)
 ``"contour"``  :mod:`~intrashape.deform.contour`, ordered 2D contours: order-preserving
                matching guiding the MLS map with arc-length weights (Sec. 5.1)
+``"outline"``  :mod:`~intrashape.deform.outline`, closed 2D outlines: cyclic
+               order-preserving correspondence by descriptors and local rigid motions, with
+               its own re-alignment (a reflection included) and partners
 
 :func:`fit_deformation` fits one by name; ``METHODS`` lists them. A new model is one module
 here that subclasses :class:`DeformationModel` and is decorated with :func:`register`, plus its
@@ -25,6 +28,9 @@ from intrashape.deform import mls as _mls  # noqa: F401  (registers "mls")
 
 # isort: split
 from intrashape.deform import contour as _contour  # noqa: F401  (registers "contour")
+
+# isort: split
+from intrashape.deform import outline as _outline  # noqa: F401  (registers "outline")
 
 # isort: split
 from intrashape.deform.base import (

@@ -20,6 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from intrashape.geometry.transforms import Similarity
 from intrashape.validate import check_faces, check_points
 
 try:  # a scikit-learn dependency; limits BLAS threads during the many small solves
@@ -66,6 +67,15 @@ class Deformation:
     details : dict
         Method-specific diagnostics (CPD: ``sigma2``, ``n_fit_source``, ``n_fit_target``;
         MLS: ``control_source`` (K, dim), ``control_target`` (K, dim), ``alpha``, ``distance``).
+    transform : Similarity or None
+        For models that also re-align the sample (the outline model fits a similarity, a
+        reflection included, to its pairs): maps the aligned sample into the template frame.
+        None for the identity. The deformed points and partners are in that frame.
+    partners : callable or None
+        For models that find the partners themselves instead of nearest neighbours
+        (the outline model): ``partners(points) -> (positions, observed)`` for template points,
+        positions on the sample (in the transformed frame), observed False for points whose
+        counterpart is missing (a gap).
 
     Notes
     -----
@@ -80,6 +90,10 @@ class Deformation:
     dim: int
     _apply: Callable[[np.ndarray], np.ndarray] = field(repr=False)
     details: dict[str, Any] = field(default_factory=dict, repr=False)
+    transform: Similarity | None = field(default=None, repr=False)
+    partners: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = field(
+        default=None, repr=False
+    )
 
     def __bool__(self) -> bool:
         return bool(self.converged)

@@ -17,6 +17,8 @@ __all__ = [
     "contour_arclength",
     "contour_distances",
     "contour_gaps",
+    "points_at_arclength",
+    "project_to_contour",
     "resample_contour",
     "resample_outline",
     "signed_area",
@@ -70,6 +72,26 @@ def contour_arclength(contour: np.ndarray) -> tuple[np.ndarray, float]:
     return s, float(seg.sum())
 
 
+def points_at_arclength(contour: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points of a closed polyline at arc lengths ``s`` from point 0 (taken modulo its length).
+
+    Parameters
+    ----------
+    contour : (n, dim) float array
+        Ordered closed contour.
+    s : (k,) float array
+
+    Returns
+    -------
+    (k, dim) float64 array
+    """
+    start, length = contour_arclength(contour)
+    closed = np.vstack([contour, contour[:1]])
+    arc = np.concatenate([start, [length]])
+    s = np.mod(np.asarray(s, dtype=float), length)
+    return np.column_stack([np.interp(s, arc, closed[:, k]) for k in range(closed.shape[1])])
+
+
 def _project_to_contour(contour: np.ndarray, s: np.ndarray, length: float, query: np.ndarray):
     """Arc-length parameter of the closest point on the polygon for each query point."""
     n = len(contour)
@@ -88,6 +110,24 @@ def _project_to_contour(contour: np.ndarray, s: np.ndarray, length: float, query
         best_d[better] = d[better]
         best_s[better] = (s[cand] + t * np.sqrt(seglen2[cand]))[better]
     return np.mod(best_s, length)
+
+
+def project_to_contour(contour: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Arc-length position (from point 0) of the closest point of a closed polyline.
+
+    Parameters
+    ----------
+    contour : (n, dim) float array
+        Ordered closed contour.
+    points : (k, dim) float array
+
+    Returns
+    -------
+    (k,) float64 array in [0, perimeter)
+    """
+    c = check_points(contour, "contour")
+    s, length = contour_arclength(c)
+    return _project_to_contour(c, s, length, check_points(points, "points", dim=c.shape[1]))
 
 
 def contour_distances(contour: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

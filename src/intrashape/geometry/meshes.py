@@ -20,6 +20,7 @@ __all__ = [
     "densify_surface",
     "mesh_area",
     "mesh_graph",
+    "neighbour_graph",
     "remesh_uniform",
     "rim_vertices",
 ]
@@ -67,6 +68,46 @@ def mesh_graph(vertices: np.ndarray, faces: np.ndarray, *, rings: int = 1) -> sp
     lengths = np.linalg.norm(v[coo.row] - v[coo.col], axis=1)
     lengths = np.maximum(lengths, 1e-15)  # keep coincident vertices connected
     return sparse.csr_matrix((lengths, (coo.row, coo.col)), shape=(n, n))
+
+
+def neighbour_graph(
+    points: np.ndarray, faces: np.ndarray | None = None, *, ordered: bool = False, k: int = 8
+) -> sparse.csr_matrix:
+    """Unweighted symmetric neighbour graph of sampling points (template points, mostly).
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    faces : (n_faces, 3) int array or None
+        With triangles: the mesh edges.
+    ordered : bool
+        Without triangles: True for an ordered closed contour (each point joined to the next),
+        False for a point cloud (each point joined to its ``k`` nearest neighbours).
+    k : int
+
+    Returns
+    -------
+    (n, n) scipy.sparse.csr_matrix
+        1.0 on every edge, symmetric, no self loops.
+    """
+    pts = check_points(points, "points")
+    n = len(pts)
+    if faces is not None:
+        return (mesh_graph(pts, faces) > 0).astype(np.float64).tocsr()
+    if ordered:
+        i = np.arange(n)
+        j = (i + 1) % n
+    else:
+        from scipy.spatial import cKDTree
+
+        _, idx = cKDTree(pts).query(pts, k=min(int(k) + 1, n))
+        i = np.repeat(np.arange(n), idx.shape[1] - 1)
+        j = idx[:, 1:].ravel()
+    adj = sparse.coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n)).tocsr()
+    adj = ((adj + adj.T) > 0).astype(np.float64)
+    adj.setdiag(0)
+    adj.eliminate_zeros()
+    return adj
 
 
 def rim_vertices(faces: np.ndarray, n_vertices: int) -> np.ndarray:

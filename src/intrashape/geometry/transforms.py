@@ -16,7 +16,8 @@ class Similarity:
     Parameters
     ----------
     rotation : (dim, dim) float array
-        Orthogonal matrix with determinant +1 (a proper rotation).
+        Orthogonal matrix: determinant +1 (a proper rotation) or -1 (a rotation with a
+        reflection, e.g. a 2D outline matched to its mirror image).
     scale : float
         Positive isotropic scale factor.
     translation : (dim,) float array
@@ -36,6 +37,11 @@ class Similarity:
     def dim(self) -> int:
         """Number of spatial dimensions."""
         return self.rotation.shape[0]
+
+    @property
+    def reflection(self) -> bool:
+        """True if the transform mirrors (the rotation's determinant is -1)."""
+        return bool(np.linalg.det(self.rotation) < 0)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Transform ``points`` of shape (n_points, dim); returns a new array."""
@@ -69,13 +75,9 @@ class Similarity:
         matrix = np.asarray(matrix, dtype=float)
         dim = matrix.shape[0] - 1
         linear = matrix[:dim, :dim]
-        scale = (
-            float(np.cbrt(np.linalg.det(linear)))
-            if dim == 3
-            else float(np.sqrt(abs(np.linalg.det(linear))))
-        )
+        scale = float(abs(np.linalg.det(linear)) ** (1.0 / dim))
         if not scale > 0:
-            raise ValueError("matrix is not a proper similarity (non-positive determinant)")
+            raise ValueError("matrix is not a similarity (singular linear part)")
         rotation = linear / scale
         if not np.allclose(rotation @ rotation.T, np.eye(dim), atol=1e-6):
             raise ValueError("matrix is not a similarity: its linear part is not a scaled rotation")
@@ -83,7 +85,12 @@ class Similarity:
 
 
 def fit_similarity(
-    source: np.ndarray, target: np.ndarray, *, estimate_scale: bool = False
+    source: np.ndarray,
+    target: np.ndarray,
+    *,
+    estimate_scale: bool = False,
+    weights: np.ndarray | None = None,
+    reflection: bool | None = False,
 ) -> Similarity:
     r"""Least-squares similarity (or rigid) transform mapping ``source`` onto ``target``.
 
@@ -97,18 +104,23 @@ def fit_similarity(
         runs in ICP's inner loop; callers validate once up front.
     estimate_scale : bool
         Fit an isotropic scale too; otherwise the scale is 1.
+    weights : (n_points,) float array, optional
+        Non-negative weights of the pairs (default equal).
+    reflection : bool or None
+        False (default): proper rotations only; True: rotations with a reflection only; None:
+        whichever fits better.
 
     Returns
     -------
     Similarity
-        Minimises :math:`\sum_k \|s R x_k + t - y_k\|^2` over proper rotations R (reflections
-        are never returned), ``s = 1`` unless ``estimate_scale``.
+        Minimises :math:`\sum_k w_k \|s R x_k + t - y_k\|^2` over orthogonal R of the asked
+        determinant, ``s = 1`` unless ``estimate_scale``.
 
     Notes
     -----
-    Umeyama's closed form: with centred points and the cross-covariance
-    :math:`\Sigma = \frac1n \sum_k \tilde y_k \tilde x_k^T = U S V^T`,
-    :math:`R = U D V^T` with :math:`D = \mathrm{diag}(1, \dots, 1, \det(U)\det(V))`,
+    Umeyama's closed form: with weighted centred points and the cross-covariance
+    :math:`\Sigma = \sum_k w_k \tilde y_k \tilde x_k^T = U S V^T` (weights summing to 1),
+    :math:`R = U D V^T` with :math:`D = \mathrm{diag}(1, \dots, 1, \pm\det(U)\det(V))`,
     :math:`s = \mathrm{tr}(S D) / \sigma_x^2` and :math:`t = \bar y - s R \bar x`. Without
     scale this is the Kabsch solution.
 
@@ -119,19 +131,28 @@ def fit_similarity(
     .. [2] W. Kabsch, "A solution for the best rotation to relate two sets of vectors",
        Acta Cryst. A32, 1976.
     """
-    mu_s = source.mean(axis=0)
-    mu_t = target.mean(axis=0)
-    src = source - mu_s
-    tgt = target - mu_t
-    cov = tgt.T @ src / len(source)
+    if weights is None:
+        mu_s = source.mean(axis=0)
+        mu_t = target.mean(axis=0)
+        src = source - mu_s
+        tgt = target - mu_t
+        cov = tgt.T @ src / len(source)
+    else:
+        w = np.asarray(weights, dtype=float) / max(float(np.sum(weights)), 1e-300)
+        mu_s = w @ source
+        mu_t = w @ target
+        src = source - mu_s
+        tgt = target - mu_t
+        cov = (tgt * w[:, None]).T @ src
     u, sing, vt = np.linalg.svd(cov)
     signs = np.ones(len(sing))
-    if np.linalg.det(u) * np.linalg.det(vt) < 0:
+    natural = np.linalg.det(u) * np.linalg.det(vt)
+    if reflection is not None and (natural < 0) != bool(reflection):
         signs[-1] = -1.0
     rotation = (u * signs) @ vt
     scale = 1.0
     if estimate_scale:
-        var_s = np.mean(np.sum(src**2, axis=1))
+        var_s = np.mean(np.sum(src**2, axis=1)) if weights is None else w @ np.sum(src**2, 1)
         scale = float(np.sum(sing * signs) / var_s) if var_s > 0 else 1.0
     translation = mu_t - scale * mu_s @ rotation.T
     return Similarity(rotation, scale, translation)

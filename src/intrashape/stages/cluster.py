@@ -26,6 +26,10 @@ def cluster(
 ) -> ClusterRecord:
     """Hierarchical clustering of the rough restorations and the refinement groups (Sec. 4.1).
 
+    Distances are taken over the points both samples trust (measured and fitting the group,
+    :func:`intrashape.cluster.masked_distances`), so that clusters follow the shapes rather
+    than where the damage sits.
+
     Parameters
     ----------
     rough : RoughRecord
@@ -40,9 +44,11 @@ def cluster(
     ClusterRecord
     """
     ids = rough.sample_ids
+    dim = rough.A.shape[0] // rough.confidence.shape[0]
     result = cluster_restorations(
         rough.A.T,
         rough.flagged,
+        weights=np.repeat(rough.trusted(), dim, axis=0).T,
         method=linkage,
         n_clusters=n_clusters,
         height=height,

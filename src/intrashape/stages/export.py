@@ -7,11 +7,11 @@ import logging
 import numpy as np
 
 from intrashape.artifacts import (
-    AlignmentRecord,
     MatchRecord,
     NormalizedShape,
     RefinementRecord,
     RestoredRecord,
+    TemplateRecord,
 )
 from intrashape.io import read_shape
 from intrashape.restore import sample_restoration
@@ -25,7 +25,7 @@ def export(
     refined: RefinementRecord,
     matched: MatchRecord,
     normalized: NormalizedShape,
-    aligned: AlignmentRecord,
+    template: TemplateRecord,
     *,
     sample: str,
     merge: bool,
@@ -37,11 +37,13 @@ def export(
     ----------
     refined : RefinementRecord
         Of the sample's cluster.
-    matched, normalized, aligned
+    matched, normalized
         The sample's records.
+    template : TemplateRecord
     sample : str
     merge : bool
-        ``restore.merge``: blend measured and restored points by confidence.
+        ``restore.merge``: export the repaired shape (measurement kept where it fits the group,
+        damaged regions repaired); else the low-rank estimate A alone.
     log : logging.Logger
 
     Returns
@@ -50,10 +52,16 @@ def export(
     """
     col = refined.sample_ids.tolist().index(sample)
     dim = matched.high_points.shape[1]
-    to_input = normalized.transform.inverse().compose(aligned.transform.inverse())
+    to_input = normalized.transform.inverse().compose(matched.transform.inverse())
     observed = np.repeat(matched.high_observed, dim)
     out = sample_restoration(
-        refined.A[:, col], matched.high_points.reshape(-1), observed, dim, to_input, merge=merge
+        refined.A[:, col],
+        matched.high_points.reshape(-1),
+        observed,
+        refined.repaired[:, col] if merge else refined.A[:, col],
+        refined.confidence[:, col],
+        dim,
+        to_input,
     )
     log.info(
         "sample %s: %d points, %.1f%% restored from the group, mean confidence %.3f",

@@ -15,8 +15,14 @@ import logging
 import numpy as np
 
 from intrashape.artifacts import AlignmentRecord, MatchRecord, NormalizedShape, TemplateRecord
-from intrashape.correspond import grow_null_region, match_points, substitute_null_points
+from intrashape.correspond import (
+    Correspondence,
+    grow_null_region,
+    match_points,
+    substitute_null_points,
+)
 from intrashape.deform import Deformation, fit_deformation, get_model
+from intrashape.geometry.transforms import Similarity
 
 __all__ = ["correspond", "fit_template_deformation", "landmark_pairs", "match"]
 
@@ -114,6 +120,7 @@ def correspond(
     target: np.ndarray,
     target_faces: np.ndarray | None,
     *,
+    alignment: Similarity,
     sample: str,
     method: str,
     max_distance: float,
@@ -132,6 +139,8 @@ def correspond(
         The aligned sample.
     target_faces : (n_faces, 3) int array or None
         The sample's triangles (partners on its surface, not only its vertices).
+    alignment : Similarity
+        The rigid alignment (normalised sample -> template frame) that gave ``target``.
     sample : str
         For the log.
     method : str
@@ -145,16 +154,25 @@ def correspond(
     MatchRecord
     """
     arrays = {}
+    to_template = alignment
+    if deformation.transform is not None:  # the model re-aligned the sample
+        target = deformation.transform.apply(target)
+        to_template = deformation.transform.compose(alignment)
     for res in RESOLUTIONS:
         points = template.points_at(res)
         deformed = deformation(points)
-        corr = match_points(
-            deformed,
-            target,
-            max_distance=max_distance,
-            sample_faces=target_faces,
-            ordered=get_model(method).ordered,
-        )
+        if deformation.partners is not None:
+            partners, found = deformation.partners(points)
+            distance = np.linalg.norm(partners - points, axis=1)
+            corr = Correspondence(partners, found, distance, np.full(len(points), -1))
+        else:
+            corr = match_points(
+                deformed,
+                target,
+                max_distance=max_distance,
+                sample_faces=target_faces,
+                ordered=get_model(method).ordered,
+            )
         observed = grow_null_region(points, corr.observed, null_margin)
         arrays[f"{res}_points"] = substitute_null_points(corr.points, observed, target, substitute)
         arrays[f"{res}_observed"] = observed
@@ -169,7 +187,10 @@ def correspond(
             100 * (1 - observed.mean()),
         )
     return MatchRecord(
-        deform_converged=bool(deformation), deform_message=deformation.message, **arrays
+        deform_converged=bool(deformation),
+        deform_message=deformation.message,
+        to_template=to_template.as_matrix(),
+        **arrays,
     )
 
 
@@ -213,6 +234,7 @@ def match(
         template,
         aligned.points,
         normalized.faces,
+        alignment=aligned.transform,
         sample=sample,
         method=method,
         max_distance=max_distance,

@@ -1,4 +1,4 @@
-"""Stage summary: what was restored per sample (cluster, missing, residual, flags)."""
+"""Stage summary: what was restored per sample (cluster, missing, repairs, flags)."""
 
 from __future__ import annotations
 
@@ -22,13 +22,19 @@ def summary(
     aligned: dict[str, AlignmentRecord],
     log=LOG,
 ) -> pd.DataFrame:
-    """What was restored per sample: cluster, missing fraction, residual, flags, alignment.
+    """What was restored per sample: cluster, missing fraction, repairs, flags, alignment.
 
     Returns
     -------
     pandas.DataFrame
-        ``sample, cluster, missing_fraction, residual, flagged, align_rms, align_converged``;
-        ``residual`` is :func:`intrashape.restore.relative_residual` of the refinement.
+        ``sample, cluster, missing_fraction, repaired_fraction, c, predicted_error_rms,
+        residual, flagged, flag_unreliable, align_rms, align_converged``: the share of
+        template points missing and repaired (missing or replaced corruptions,
+        :mod:`intrashape.repair`), the c of the refinement, the validated error of the repair
+        in RMS radii of the template, ``residual`` (:func:`intrashape.restore.relative_residual`
+        of the refinement), ``flagged`` (too much missing: kept out of the group's own
+        restoration), ``flag_unreliable`` (the group predicts a missing part no better than a
+        smooth fill).
 
     Raises
     ------
@@ -36,19 +42,28 @@ def summary(
         If a residual is not finite.
     """
     ids = matrix.sample_ids.tolist()
-    residual = {}
+    residual, repaired, c, error, reliable = {}, {}, {}, {}, {}
     for ref in refined:
         cols = matrix.columns(ref.sample_ids)
         res = relative_residual(ref.E, matrix.observed[:, cols], matrix.D[:, cols])
-        residual.update(zip(ref.sample_ids.tolist(), res, strict=True))
+        names = ref.sample_ids.tolist()
+        residual.update(zip(names, res, strict=True))
+        repaired.update(zip(names, (ref.method > 0).mean(axis=0), strict=True))
+        error.update(zip(names, ref.predicted_error, strict=True))
+        reliable.update(zip(names, ref.reliable, strict=True))
+        c.update((s, ref.c) for s in names)
     cluster_of = dict(zip(clusters.sample_ids.tolist(), clusters.labels, strict=True))
     table = pd.DataFrame(
         {
             "sample": ids,
             "cluster": np.array([cluster_of[s] for s in ids]),
             "missing_fraction": matrix.missing_fraction,
+            "repaired_fraction": [repaired[s] for s in ids],
+            "c": [c[s] for s in ids],
+            "predicted_error_rms": [error[s] for s in ids],
             "residual": [residual[s] for s in ids],
             "flagged": matrix.flagged,
+            "flag_unreliable": [not reliable[s] for s in ids],
             "align_rms": [aligned[s].rms for s in ids],
             "align_converged": [aligned[s].converged for s in ids],
         }

@@ -1,23 +1,108 @@
-"""Stage template (Sec. 3.2.1): the template cropped and sampled at two resolutions."""
+"""Stages choose_template and template (Sec. 3.2.1): which sample, and its two samplings."""
 
 from __future__ import annotations
 
 import logging
 
-from intrashape.artifacts import NormalizedShape, TemplateRecord
-from intrashape.template import sample_template
+import numpy as np
+import pandas as pd
 
-__all__ = ["template"]
+from intrashape.artifacts import NormalizedShape, TemplateRecord
+from intrashape.template import consensus_template, sample_template
+
+__all__ = ["choose_template", "resolutions", "template"]
 
 LOG = logging.getLogger("intrashape")
+
+#: ``resolution: auto``: high-resolution points for 2D outlines and 3D surfaces (the paper
+#: samples 10,000 points of its 3D scans; an outline of a few hundred to a few thousand pixels
+#: is represented within a fraction of a pixel by 1,000) and the low resolution as a share.
+AUTO_HIGH = {2: 1000, 3: 10000}
+AUTO_LOW_SHARE = 0.25
+
+
+def choose_template(
+    normalized: list[NormalizedShape],
+    sample_ids: list[str],
+    *,
+    template: str,
+    seed: int,
+    log=LOG,
+) -> pd.DataFrame:
+    """The template sample: ``template`` if one is configured, else the group's consensus.
+
+    Parameters
+    ----------
+    normalized : list of NormalizedShape
+        Every sample, in ``sample_ids`` order.
+    sample_ids : list of str
+    template : str
+        ``template`` of the config: a sample id, or ``auto`` for
+        :func:`intrashape.template.consensus_template` (in a group that holds meshes only
+        meshes may be chosen: restored meshes take the template's triangles).
+    seed : int
+    log : logging.Logger
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``sample``, ``score`` (consensus score in RMS radii, empty where not scored),
+        ``coarse_score``, ``chosen``; one row per sample, in sheet order.
+    """
+    n = len(sample_ids)
+    score, coarse = np.full(n, np.nan), np.full(n, np.nan)
+    if template == "auto":
+        meshes = [k for k, s in enumerate(normalized) if s.faces is not None]
+        choice = consensus_template(
+            [(s.points, s.faces) for s in normalized], candidates=meshes or None, seed=seed
+        )
+        chosen, score, coarse = sample_ids[choice.index], choice.score, choice.coarse_score
+        log.info(
+            "template: %s by group consensus (score %.4g RMS radii; next: %s)",
+            chosen,
+            score[choice.index],
+            ", ".join(
+                f"{sample_ids[k]} {score[k]:.4g}"
+                for k in np.argsort(score)[1:4]
+                if np.isfinite(score[k])
+            ),
+        )
+    else:
+        chosen = template
+        log.info("template: %s (configured)", chosen)
+    return pd.DataFrame(
+        {
+            "sample": sample_ids,
+            "score": score,
+            "coarse_score": coarse,
+            "chosen": [s == chosen for s in sample_ids],
+        }
+    )
+
+
+def resolutions(normalized: NormalizedShape, low: int | str, high: int | str) -> tuple[int, int]:
+    """``resolution.low`` and ``resolution.high`` with ``auto`` resolved for this template.
+
+    ``auto`` high: ``AUTO_HIGH`` points (1,000 for 2D outlines, 10,000 for 3D surfaces; an
+    outline is resampled along its arc length and a mesh remeshed, so only a point cloud caps
+    it at its own number of points); ``auto`` low: a quarter of the high resolution,
+    at least 100.
+    """
+    dim, count = normalized.points.shape[1], len(normalized.points)
+    if high == "auto":
+        cloud = dim == 3 and normalized.faces is None
+        high = max(min(AUTO_HIGH[dim], count) if cloud else AUTO_HIGH[dim], 10)
+    if low == "auto":
+        low = max(min(int(AUTO_LOW_SHARE * high), high), min(100, high))
+    return int(low), int(high)
 
 
 def template(
     normalized: NormalizedShape,
     *,
     sample: str,
-    low: int,
-    high: int,
+    low: int | str,
+    high: int | str,
     roi: dict | None,
     seed: int,
     log=LOG,
@@ -30,8 +115,8 @@ def template(
         The template sample, normalised.
     sample : str
         Its id.
-    low, high : int
-        ``resolution.low`` and ``resolution.high``.
+    low, high : int or "auto"
+        ``resolution.low`` and ``resolution.high`` (:func:`resolutions`).
     roi : dict or None
         See :func:`intrashape.template.roi_mask`.
     seed : int
@@ -41,6 +126,7 @@ def template(
     -------
     TemplateRecord
     """
+    low, high = resolutions(normalized, low, high)
     sampled = {
         res: sample_template(normalized.points, normalized.faces, n, roi=roi, seed=seed)
         for res, n in (("low", low), ("high", high))

@@ -1,0 +1,355 @@
+"""Repair of a sample's damaged regions, each by the fill that validates best (Secs. 3.3, 4.1.2).
+
+After the refinement (Eq. 15 on a cluster), every sample has *damaged regions*: connected sets
+of template points that are missing (Omega's complement) or that do not fit the group
+(corruptions, :func:`intrashape.restore.screen_group`). The paper replaces them by the
+low-rank estimate A. On a group that is far from low-rank in coordinates (articulated legs,
+outlines that differ in their parts) that estimate can be worse than the damaged input. So
+each region gets three candidate fills and keeps the one that restores the same region best
+when it is held out of the group's intact samples:
+
+``"group"``
+    the low-rank estimate (the column of A) shifted to meet the kept measurement
+    (:func:`intrashape.merge.blend`): the paper's restoration;
+``"local"``
+    the other samples rigidly aligned (with scale) to this one on the region's rim, their
+    points in the region averaged with weights by how well their rims fit: a locally
+    aligned, articulation-tolerant estimate from the same group;
+``"smooth"``
+    the harmonic (graph-Laplace) interpolation from the rim: what a hole-filling method
+    without the group would do.
+
+A corrupted region is replaced only when the group agrees on what belongs there and the
+measurement is reliably far from it: its deviation from the best fill must exceed
+``keep_factor`` times both the fill's largest validated error and the spread of the locally
+aligned samples over the region; otherwise the measurement is kept. Where the sample's own
+rim fits the aligned group much worse than the validation samples' rims do, its
+correspondence there is doubtful: a corrupted region is then kept and a missing one filled
+smoothly. A repair that would make a simple 2D outline self-intersect is refused (the next
+best fill is tried, and a corrupted region is then kept). The validated error is reported: a
+sample whose missing part the group predicts no better than a smooth fill is flagged as not
+reliably restored.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.spatial import cKDTree
+
+from intrashape.geometry.polygons import is_simple_polygon
+from intrashape.geometry.transforms import fit_similarity
+from intrashape.merge import blend, harmonic_extension
+from intrashape.validate import check_points
+
+__all__ = ["FILLS", "RegionRepair", "SampleRepair", "repair_samples", "template_distances"]
+
+#: Candidate fills, in the order of the ``method`` codes of :class:`SampleRepair` (0 = kept).
+FILLS = ("group", "local", "smooth")
+
+
+def template_distances(points: np.ndarray, *, ordered: bool, radius: float) -> sp.csr_matrix:
+    """Distances between template points up to ``radius`` (sparse, zeros kept as 1e-15).
+
+    Parameters
+    ----------
+    points : (M, dim) float array
+        Template sampling points.
+    ordered : bool
+        True for a closed 2D outline: distance along the outline (arc length), so that parts
+        that nearly touch are not neighbours; False: Euclidean distance.
+    radius : float
+
+    Returns
+    -------
+    (M, M) scipy.sparse.csr_matrix
+    """
+    pts = check_points(points, "points")
+    m = len(pts)
+    if ordered:
+        seg = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1)
+        s = np.concatenate([[0.0], np.cumsum(seg[:-1])])
+        d = np.abs(s[:, None] - s[None, :])
+        d = np.minimum(d, seg.sum() - d)
+        rows, cols = np.nonzero(d <= radius)
+        values = d[rows, cols]
+    else:
+        tree = cKDTree(pts)
+        coo = tree.sparse_distance_matrix(tree, radius, output_type="coo_matrix")
+        rows = np.concatenate([coo.row, np.arange(m)])
+        cols = np.concatenate([coo.col, np.arange(m)])
+        values = np.concatenate([coo.data, np.zeros(m)])
+    return sp.csr_matrix((values + 1e-15, (rows, cols)), shape=(m, m))
+
+
+@dataclass(frozen=True)
+class RegionRepair:
+    """How one damaged region of a sample was repaired.
+
+    Attributes
+    ----------
+    points : (k,) int array
+        Template points of the region.
+    missing : bool
+        The region holds missing points (else only corrupted ones).
+    fill : str
+        The chosen fill (one of ``FILLS``), or ``"kept"`` for a corruption left as measured.
+    errors : dict of str to float
+        Median held-out error of every candidate (NaN when it could not be validated).
+    worst : dict of str to float
+        Largest held-out error of every candidate.
+    deviation : float
+        Mean distance between the measurement and the chosen fill over the region (NaN for
+        missing regions).
+    """
+
+    points: np.ndarray
+    missing: bool
+    fill: str
+    errors: dict
+    worst: dict
+    deviation: float
+
+    @property
+    def error(self) -> float:
+        """Validated error of the chosen fill (0 for a kept region)."""
+        return 0.0 if self.fill == "kept" else float(self.errors.get(self.fill, np.nan))
+
+
+@dataclass(frozen=True)
+class SampleRepair:
+    """A sample's repaired shape in the template frame.
+
+    Attributes
+    ----------
+    points : (M, dim) float array
+    confidence : (M,) float array in [0, 1]
+        1 where the repair replaced the measurement, else the screening confidence below 0.5.
+    method : (M,) int array
+        0: measured (kept), 1 + index into ``FILLS`` for repaired points.
+    regions : list of RegionRepair
+    reliable : bool
+        False when a missing region's best group-based fill validated no better than a smooth
+        fill, or could not be validated.
+    predicted_error : float
+        Largest validated error over the repaired regions (units of the points; 0 if none).
+    """
+
+    points: np.ndarray
+    confidence: np.ndarray
+    method: np.ndarray
+    regions: list
+    reliable: bool
+    predicted_error: float
+
+
+def _regions(mask: np.ndarray, graph) -> list[np.ndarray]:
+    idx = np.flatnonzero(mask)
+    if len(idx) == 0:
+        return []
+    _, label = connected_components(graph[idx][:, idx], directed=False)
+    return [idx[label == k] for k in range(label.max() + 1)]
+
+
+def _ring(region, trusted, distances, width) -> np.ndarray:
+    reach = dijkstra(distances, directed=False, indices=region, limit=width, min_only=True)
+    ring = np.isfinite(reach) & trusted
+    ring[region] = False
+    return np.flatnonzero(ring)
+
+
+def _local_fill(P, trusted, j, region, ring) -> tuple[np.ndarray, float, float] | None:
+    """Weighted mean of the other samples' region, each aligned to sample j on the ring.
+
+    Returns the (k, dim) fill, the spread of the aligned regions about it (weighted RMS point
+    distance: how much the group agrees on what belongs there) and the median RMS residual
+    of the ring fits (how well sample j's rim corresponds to the others').
+    """
+    dim = P.shape[2]
+    fills, errs = [], []
+    for k in range(len(P)):
+        ok = trusted[k, ring]
+        if k == j or ok.sum() < dim + 2 or not trusted[k, region].all():
+            continue
+        t = fit_similarity(P[k, ring[ok]], P[j, ring[ok]], estimate_scale=True)
+        errs.append(
+            float(np.sqrt(np.mean(np.sum((t.apply(P[k, ring[ok]]) - P[j, ring[ok]]) ** 2, 1))))
+        )
+        fills.append(t.apply(P[k, region]))
+    if not fills:
+        return None
+    errs, fills = np.asarray(errs), np.asarray(fills)
+    w = np.exp(-0.5 * (errs / max(float(np.median(errs)), 1e-12)) ** 2)
+    w /= w.sum()
+    mean = np.einsum("k,kmd->md", w, fills)
+    spread = float(np.sqrt(np.einsum("k,km->", w, np.sum((fills - mean) ** 2, axis=2)) / len(mean)))
+    return mean, spread, float(np.median(errs))
+
+
+def _candidates(P, A, trusted, j, region, ring, graph):
+    """Every fill of sample j's region as (M, dim) points (kept points unchanged).
+
+    Returns the dict of fills, and the spread and ring residual of :func:`_local_fill` (inf
+    when there is no local fill).
+    """
+    known = trusted[j].copy()
+    known[region] = False
+    replace = (~known).astype(float)
+    out = {
+        "group": blend(P[j], A[j], replace, graph),
+        "smooth": np.where(known[:, None], P[j], harmonic_extension(P[j], known, graph)),
+    }
+    local = _local_fill(P, trusted, j, region, ring)
+    spread = ring_error = float("inf")
+    if local is not None:
+        restored = P[j].copy()
+        restored[region], spread, ring_error = local
+        out["local"] = blend(P[j], restored, replace, graph)
+    return out, spread, ring_error
+
+
+def repair_samples(
+    P: np.ndarray,
+    A: np.ndarray,
+    observed: np.ndarray,
+    confidence: np.ndarray,
+    targets,
+    *,
+    graph,
+    distances,
+    restore,
+    ring_width: float,
+    n_validation: int = 5,
+    keep_factor: float = 2.0,
+    ring_factor: float = 2.0,
+    seed: int = 0,
+) -> dict[int, SampleRepair]:
+    """Repair the damaged regions of the ``targets`` samples of a group (see the module doc).
+
+    Parameters
+    ----------
+    P : (n, M, dim) float array
+        The group's corresponded points (template frame; null points substituted).
+    A : (n, M, dim) float array
+        The group's low-rank estimate (the refinement, corruptions left out of Omega).
+    observed : (n, M) bool array
+        Omega per point.
+    confidence : (n, M) float array
+        Screening confidence (:func:`intrashape.restore.screen_group`); >= 0.5 is corrupt.
+    targets : iterable of int
+        The samples to repair.
+    graph : (M, M) sparse matrix
+        Template neighbour graph (regions are its connected components; seamless offsets).
+    distances : (M, M) sparse matrix
+        :func:`template_distances` up to at least ``ring_width``.
+    restore : callable
+        ``restore(P, trusted) -> A``: the group model with other points hidden, for the
+        held-out validation of the ``"group"`` fill.
+    ring_width : float
+        Width of the rim around a region that aligns the other samples (template units).
+    n_validation : int
+        Intact samples whose copy of the region is held out to validate the fills.
+    keep_factor : float
+        A corrupted region is kept as measured unless its deviation from the best fill
+        exceeds this many times that fill's largest validated error and the local spread.
+    ring_factor : float
+        The sample's rim is doubtful when its ring residual exceeds this many times the
+        validation samples' median ring residual.
+    seed : int
+
+    Returns
+    -------
+    dict of int to SampleRepair
+    """
+    rng = np.random.default_rng(seed)
+    n, m, _ = P.shape
+    trusted = observed & (confidence < 0.5)
+    out = {}
+    for j in targets:
+        points = P[j].copy()
+        conf = np.where(trusted[j], np.minimum(confidence[j], 0.49), 1.0)
+        method = np.zeros(m, dtype=np.int64)
+        repairs = []
+        simple = P.shape[2] == 2 and is_simple_polygon(P[j])
+        for region in _regions(~trusted[j], graph):
+            ring = _ring(region, trusted[j], distances, ring_width)
+            missing = bool((~observed[j, region]).any())
+            errors, worst, ring_typical = _validate(
+                P, trusted, j, region, ring, graph, distances, ring_width, restore,
+                n_validation, rng,
+            )  # fmt: skip
+            candidates, spread, ring_error = _candidates(P, A, trusted, j, region, ring, graph)
+            order = sorted(
+                (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
+                key=errors.get,
+            ) or ["group"]
+            if not ring_error <= ring_factor * ring_typical:
+                # this sample's correspondence around the region is doubtful
+                order = ["smooth"] if missing else []
+            chosen = None
+            for best in order:
+                trial = points.copy()
+                trial[region] = candidates[best][region]
+                if not simple or is_simple_polygon(trial):
+                    chosen = best
+                    break
+            deviation = float("nan")
+            if chosen is not None and not missing:
+                fill = candidates[chosen][region]
+                deviation = float(np.linalg.norm(fill - P[j, region], axis=1).mean())
+                # replaced only when the group agrees on what belongs there and the
+                # measurement is far from it
+                if not deviation > keep_factor * max(worst.get(chosen, np.inf), spread):
+                    chosen = None
+            if chosen is None and not missing:
+                repairs.append(RegionRepair(region, False, "kept", errors, worst, deviation))
+                conf[region] = 0.0
+                continue
+            chosen = chosen or (order[0] if order else "smooth")
+            points[region] = candidates[chosen][region]
+            conf[region] = 1.0
+            method[region] = 1 + FILLS.index(chosen)
+            repairs.append(RegionRepair(region, missing, chosen, errors, worst, deviation))
+        missing_regions = [r for r in repairs if r.missing]
+        reliable = all(
+            np.isfinite(r.errors.get(r.fill, np.nan))
+            and min(r.errors.get("group", np.inf), r.errors.get("local", np.inf))
+            < r.errors.get("smooth", np.inf)
+            for r in missing_regions
+        )
+        predicted = max((r.error for r in repairs if np.isfinite(r.error)), default=0.0)
+        out[int(j)] = SampleRepair(points, conf, method, repairs, reliable, predicted)
+    return out
+
+
+def _validate(P, trusted, j, region, ring, graph, distances, width, restore, n_val, rng):
+    """Held-out errors of each fill (median, largest) and the validation rims' residual."""
+    n = len(P)
+    pool = [
+        v
+        for v in range(n)
+        if v != j
+        and trusted[v, region].all()
+        and (len(ring) == 0 or trusted[v, ring].mean() >= 0.9)
+    ]
+    errors = {k: [] for k in FILLS}
+    rings = []
+    if not pool:
+        nan = {k: float("nan") for k in FILLS}
+        return nan, nan, float("nan")
+    chosen = rng.choice(pool, size=min(n_val, len(pool)), replace=False)
+    hidden = trusted.copy()
+    hidden[np.ix_(chosen, region)] = False
+    A_cv = restore(P, hidden)
+    for v in chosen:
+        ring_v = _ring(region, hidden[v], distances, width)
+        candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
+        rings.append(ring_error)
+        for k, fill in candidates.items():
+            errors[k].append(float(np.linalg.norm(fill[region] - P[v, region], axis=1).mean()))
+    median = {k: float(np.median(e)) if e else float("nan") for k, e in errors.items()}
+    worst = {k: float(np.max(e)) if e else float("nan") for k, e in errors.items()}
+    return median, worst, float(np.median(rings))

@@ -1,0 +1,154 @@
+"""Known-answer tests of the cyclic outline correspondence (match.method: outline)."""
+
+import numpy as np
+import pytest
+
+from intrashape.cyclic import cyclic_dp
+from intrashape.deform.outline import match_outline
+from intrashape.geometry.curves import contour_arclength, points_at_arclength
+from intrashape.geometry.polygons import is_simple_polygon, points_in_polygon, segments_cross
+from intrashape.geometry.transforms import fit_similarity
+
+
+def lobed(n=1200):
+    """A hand-like closed outline: a body with five fingers of different lengths and widths."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1.0
+    for c, amp, wid in [
+        (0.3, 0.9, 0.1),
+        (0.95, 1.3, 0.09),
+        (1.5, 1.1, 0.09),
+        (2.1, 0.7, 0.11),
+        (3.6, 0.5, 0.25),
+    ]:
+        d = np.angle(np.exp(1j * (t - c)))
+        r = r + amp * np.exp(-0.5 * (d / wid) ** 4)
+    return np.column_stack([r * np.cos(t), 0.8 * r * np.sin(t)])
+
+
+def horseshoe(gap=0.03, n=800, width=0.35):
+    """A thick arc whose arm tips are ``gap`` apart: closest points jump between the arms."""
+    r_out, r_in = 1.0, 1.0 - width
+    half = np.arcsin(min(0.99, gap / (r_out + r_in)))
+    t0, t1 = -np.pi / 2 + half, 1.5 * np.pi - half
+    k = n // 2 - 20
+    outer = r_out * np.column_stack(
+        [np.cos(np.linspace(t0, t1, k)), np.sin(np.linspace(t0, t1, k))]
+    )
+    inner = r_in * np.column_stack([np.cos(np.linspace(t1, t0, k)), np.sin(np.linspace(t1, t0, k))])
+    return np.vstack(
+        [
+            outer,
+            np.linspace(outer[-1], inner[0], 12)[1:-1],
+            inner,
+            np.linspace(inner[-1], outer[0], 12)[1:-1],
+        ]
+    )
+
+
+def copy_of(base, s_template, rng, *, n_points, mirror=True, cut=None):
+    """A rotated, mirrored, scaled, restarted, resampled copy, and the truth of each partner."""
+    _, length = contour_arclength(base)
+    rot = np.array([[np.cos(1.1), -np.sin(1.1)], [np.sin(1.1), np.cos(1.1)]])
+    if mirror:
+        rot = rot @ np.diag([-1.0, 1.0])
+
+    def truth(s):
+        return 3.0 * points_at_arclength(base, s) @ rot.T + [5.0, -2.0]
+
+    u = np.mod(0.37 * length + np.arange(n_points) * length / n_points, length)
+    if cut is not None:  # drop an arc: the outline closes across its chord
+        u = u[~(np.mod(u - cut[0], length) < cut[1] - cut[0])]
+    u = np.roll(u, -123)
+    radius = 3.0 * np.sqrt(np.mean(np.sum((base - base.mean(0)) ** 2, axis=1)))
+    return truth(u) + rng.normal(0, 0.002, (len(u), 2)), truth(s_template), radius
+
+
+def template_of(base, m):
+    _, length = contour_arclength(base)
+    s = np.arange(m) * length / m
+    return points_at_arclength(base, s), s, length
+
+
+def test_mirrored_restarted_copy_is_matched_in_order():
+    rng = np.random.default_rng(1)
+    template, s, _ = template_of(lobed(), 300)
+    sample, truth, radius = copy_of(lobed(), s, rng, n_points=1700, mirror=True)
+    match = match_outline(template, sample)
+    assert match and match.reflected and match.observed.all()
+    err = np.linalg.norm(match.points - truth, axis=1) / radius
+    assert err.mean() < 0.01 and err.max() < 0.05
+    # partners go once around the sample in one direction: order is kept
+    d = np.mod(np.diff(np.r_[match.parameter, match.parameter[:1]]) + 0.5, 1.0) - 0.5
+    assert np.all(d * np.sign(np.median(d)) >= 0)
+    assert is_simple_polygon(match.points)
+    assert match.transform.reflection and abs(match.transform.scale * 3.0 - 1.0) < 0.05
+
+
+def test_a_cut_arc_gets_null_points_and_a_closed_copy_none():
+    rng = np.random.default_rng(3)
+    template, s, length = template_of(lobed(), 300)
+    closed, _, _ = copy_of(lobed(), s, rng, n_points=1500)
+    assert match_outline(template, closed).observed.all()
+    cut = (0.55 * length, 0.65 * length)
+    sample, truth, radius = copy_of(lobed(), s, rng, n_points=1500, cut=cut)
+    match = match_outline(template, sample)
+    true_null = np.mod(s - cut[0], length) < cut[1] - cut[0]
+    found = ~match.observed
+    assert np.sum(found & true_null) / found.sum() > 0.9  # precision
+    assert np.sum(found & true_null) / true_null.sum() > 0.75  # recall
+    kept = match.observed & ~true_null
+    assert np.mean(np.linalg.norm(match.points - truth, axis=1)[kept]) / radius < 0.01
+    assert np.isnan(match.parameter[found]).all()
+
+
+def test_horseshoe_arms_do_not_jump():
+    rng = np.random.default_rng(4)
+    template, s, _ = template_of(horseshoe(), 300)
+    sample, truth, radius = copy_of(horseshoe(), s, rng, n_points=900, mirror=False)
+    match = match_outline(template, sample, allow_reflection=False)  # symmetric: mirror is a tie
+    # a partner on the other arm would be at least the arm width (0.35 x 3) from its truth
+    assert np.max(np.linalg.norm(match.points - truth, axis=1)) / radius < 0.05
+    assert is_simple_polygon(match.points)
+
+
+def test_matching_is_deterministic_and_rejects_bad_input():
+    rng = np.random.default_rng(7)
+    template, s, _ = template_of(lobed(), 200)
+    sample, _, _ = copy_of(lobed(), s, rng, n_points=800)
+    a, b = match_outline(template, sample), match_outline(template, sample)
+    np.testing.assert_array_equal(a.parameter, b.parameter)
+    with pytest.raises(ValueError):
+        match_outline(np.zeros((3, 2)), sample)
+    with pytest.raises(ValueError):
+        match_outline(template, np.full((10, 2), np.nan))
+
+
+def test_cyclic_dp_finds_the_shifted_diagonal():
+    cost = np.ones((12, 12))
+    cost[np.arange(12), (np.arange(12) + 3) % 12] = 0.0
+    cols, total, start = cyclic_dp(cost, max_step=2)
+    assert start == 3 and total == 0.0
+    np.testing.assert_array_equal(cols, np.arange(12) + 3)
+
+
+def test_similarity_fit_with_and_without_reflection(rng):
+    x = rng.normal(size=(30, 2))
+    rot = np.array([[np.cos(0.7), -np.sin(0.7)], [np.sin(0.7), np.cos(0.7)]]) @ np.diag([-1, 1])
+    y = 2.5 * x @ rot.T + [1.0, 2.0]
+    free = fit_similarity(x, y, estimate_scale=True, reflection=None)
+    np.testing.assert_allclose(free.apply(x), y, atol=1e-10)
+    assert free.reflection and abs(free.scale - 2.5) < 1e-10
+    proper = fit_similarity(x, y, estimate_scale=True)  # the default never mirrors
+    assert not proper.reflection and np.abs(proper.apply(x) - y).max() > 0.1
+
+
+def test_polygon_predicates():
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    assert is_simple_polygon(square)
+    assert not is_simple_polygon(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))
+    inside = points_in_polygon(np.array([[0.5, 0.5], [1.5, 0.5]]), square)
+    assert inside.tolist() == [True, False]
+    assert segments_cross(
+        np.array([[0, 0]]), np.array([[1, 1]]), np.array([[0, 1]]), np.array([[1, 0]])
+    ).tolist() == [True]

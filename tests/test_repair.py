@@ -1,0 +1,85 @@
+"""Known-answer tests of the per-region repair (intrashape.repair) on a seeded synthetic group."""
+
+import numpy as np
+
+from intrashape.geometry.meshes import neighbour_graph
+from intrashape.repair import repair_samples, template_distances
+
+
+def bumpy_group(rng, n=12, side=20):
+    """n height fields on a side x side grid: a shared bump whose height and position vary,
+    plus each sample's own gentle wave (an individual shape no group model holds)."""
+    u, v = np.meshgrid(np.linspace(-1, 1, side), np.linspace(-1, 1, side))
+    grid = np.column_stack([u.ravel(), v.ravel()])
+    shapes = []
+    for _ in range(n):
+        h, cx = rng.uniform(0.3, 0.6), rng.uniform(-0.1, 0.1)
+        z = h * np.exp(-((grid[:, 0] - cx) ** 2 + grid[:, 1] ** 2) / 0.3)
+        z += 0.03 * np.sin(2.0 * grid[:, 0] + rng.uniform(0, 6)) * np.cos(1.5 * grid[:, 1])
+        shapes.append(np.column_stack([grid, z]))
+    return grid, np.stack(shapes)
+
+
+def mean_of_trusted(P, trusted):
+    """The simplest group model: the mean over the samples trusted at each point."""
+    w = trusted[..., None].astype(float)
+    mean = (P * w).sum(axis=0) / np.maximum(w.sum(axis=0), 1)
+    return np.broadcast_to(mean, P.shape).copy()
+
+
+def test_missing_and_corrupt_regions_are_repaired_and_a_mild_difference_kept(rng):
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    centre = np.linalg.norm(grid - [0.0, 0.0], axis=1) < 0.35  # the bump's top
+    side = np.linalg.norm(grid - [0.6, 0.6], axis=1) < 0.25
+    observed[0, centre] = False  # sample 0: the top of its bump is missing
+    P[0, centre] = 0.0  # the substituted values must not matter
+    P[1, side, 2] += 0.8  # sample 1: a gross corruption on the flat part
+    confidence[1, side] = 1.0
+    P[2, side, 2] += 0.002  # sample 2: flagged, but within what the group predicts
+    confidence[2, side] = 1.0
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0, 1, 2, 3],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    # the missing top comes back close to the truth, much closer than the zeros it held
+    err0 = np.linalg.norm(out[0].points[centre] - truth[0, centre], axis=1).mean()
+    assert err0 < 0.05, err0
+    assert all(out[0].method[centre] > 0) and out[0].regions[0].missing
+    assert out[0].predicted_error > 0
+    # the gross corruption is replaced, the measured rest untouched
+    err1 = np.linalg.norm(out[1].points[side] - truth[1, side], axis=1).mean()
+    assert err1 < 0.05, err1
+    assert np.array_equal(out[1].points[~side], P[1, ~side])
+    # a flagged difference below twice the validated error of the fills is kept as measured
+    assert [r.fill for r in out[2].regions] == ["kept"]
+    assert np.array_equal(out[2].points, P[2])
+    # an intact sample has no region and is returned as measured
+    assert out[3].regions == [] and np.array_equal(out[3].points, P[3])
+    # seeded: the same call gives the same numbers
+    again = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    assert np.array_equal(again[0].points, out[0].points)
