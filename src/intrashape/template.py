@@ -82,6 +82,7 @@ def consensus_template(
     n_points: int = 300,
     n_final: int = 6,
     mirror: bool | None = None,
+    tolerance: float = 0.05,
     seed: int = 0,
 ) -> TemplateChoice:
     """The template by group consensus: the most typical and complete sample (Sec. 3.2.1).
@@ -103,6 +104,11 @@ def consensus_template(
         Candidates scored with direct alignments of every sample to them.
     mirror : bool, optional
         Also align each sample's mirror image (default: True for 2D, False for 3D).
+    tolerance : float
+        Scores within this share of the best are a tie, won by the first sample in the given
+        order (the sheet's). Adding a scan moves every score a little; without the tolerance
+        a near-tie could flip, and a new template means new correspondences for the whole
+        group.
     seed : int
 
     Returns
@@ -122,7 +128,8 @@ def consensus_template(
     median over j makes the score robust to the odd samples of the group. For speed, every
     sample is first aligned to a provisional reference (the medoid of the distance
     histograms, which need no alignment) and scored in that frame; the ``n_final`` best are
-    scored again with direct alignments, and the lowest score wins.
+    scored again with direct alignments, and the lowest score wins (near-ties, within
+    ``tolerance``, to the earliest sample).
     """
     if len(shapes) < 2:
         raise ValueError(f"need at least 2 shapes to choose a template, got {len(shapes)}")
@@ -154,7 +161,9 @@ def consensus_template(
                 if j != t
             ]
         )
-    return TemplateChoice(int(np.nanargmin(score)), score, coarse, provisional)
+    best = float(np.nanmin(score))
+    near = np.flatnonzero(score <= (1.0 + tolerance) * best)  # NaN compares False
+    return TemplateChoice(int(near[0]), score, coarse, provisional)
 
 
 def roi_mask(points: np.ndarray, roi: dict | None) -> np.ndarray:

@@ -83,15 +83,15 @@ def choose_template(
 def resolutions(normalized: NormalizedShape, low: int | str, high: int | str) -> tuple[int, int]:
     """``resolution.low`` and ``resolution.high`` with ``auto`` resolved for this template.
 
-    ``auto`` high: ``AUTO_HIGH`` points (1,000 for 2D outlines, 10,000 for 3D surfaces; an
-    outline is resampled along its arc length and a mesh remeshed, so only a point cloud caps
-    it at its own number of points); ``auto`` low: a quarter of the high resolution,
+    ``auto`` high: ``AUTO_HIGH`` points (1,000 for 2D outlines, 10,000 for 3D surfaces); a 3D
+    template caps it at its own number of points (more points than the scan has add no
+    measurement), an outline does not (it is resampled along its arc length, and a sparse
+    outline such as a wing's landmarks would otherwise leave a coarse polygon); ``auto`` low: a quarter of the high resolution,
     at least 100.
     """
     dim, count = normalized.points.shape[1], len(normalized.points)
     if high == "auto":
-        cloud = dim == 3 and normalized.faces is None
-        high = max(min(AUTO_HIGH[dim], count) if cloud else AUTO_HIGH[dim], 10)
+        high = max(min(AUTO_HIGH[dim], count) if dim == 3 else AUTO_HIGH[dim], 10)
     if low == "auto":
         low = max(min(int(AUTO_LOW_SHARE * high), high), min(100, high))
     return int(low), int(high)
