@@ -29,6 +29,9 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
+from intrashape.geometry.meshes import mesh_graph, neighbour_graph
+from intrashape.validate import check_faces, check_points
+
 __all__ = ["Damage", "select_region", "damage_shape", "MODES"]
 
 MODES = ("cut", "smooth", "plane", "bite")
@@ -89,15 +92,7 @@ class Damage:
 
 
 def _check_points(points) -> np.ndarray:
-    arr = np.asarray(points)
-    if arr.ndim != 2 or arr.shape[1] not in (2, 3):
-        raise ValueError(f"points must be an (n_points, 2 or 3) array, got shape {arr.shape}")
-    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.complexfloating):
-        raise ValueError(f"points must be real numbers, got dtype {arr.dtype}")
-    arr = arr.astype(np.float64, copy=True)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("points contain NaN or infinite coordinates")
-    return arr
+    return check_points(points, "points", copy=True)
 
 
 def _check_faces(faces, n_points: int, dim: int) -> np.ndarray | None:
@@ -105,17 +100,7 @@ def _check_faces(faces, n_points: int, dim: int) -> np.ndarray | None:
         return None
     if dim != 3:
         raise ValueError(f"faces are only supported for 3D points, got {dim}D points")
-    arr = np.asarray(faces)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"faces must be an (n_faces, 3) array of triangles, got {arr.shape}")
-    if arr.size and not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"faces must be integer vertex indices, got dtype {arr.dtype}")
-    arr = arr.astype(np.int64, copy=True)
-    if arr.size and (arr.min() < 0 or arr.max() >= n_points):
-        raise ValueError(
-            f"faces index vertices outside 0..{n_points - 1} (min {arr.min()}, max {arr.max()})"
-        )
-    return arr
+    return check_faces(faces, n_points, float_ok=False)
 
 
 def _check_rng(rng) -> np.random.Generator:
@@ -149,36 +134,6 @@ def _region_size(n: int, dim: int, fraction) -> int:
 
 # --------------------------------------------------------------------------------------------
 # graphs
-
-
-def _mesh_graph(points: np.ndarray, faces: np.ndarray, *, weighted: bool) -> sp.csr_matrix:
-    """Symmetric vertex adjacency of a triangle mesh (edge lengths or ones)."""
-    n = len(points)
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    e = np.sort(e, axis=1)
-    e = e[e[:, 0] != e[:, 1]]
-    e = np.unique(e, axis=0)
-    if weighted:
-        w = np.linalg.norm(points[e[:, 0]] - points[e[:, 1]], axis=1)
-        # zero-length edges would vanish from the sparse graph; keep them tiny but positive
-        w = np.maximum(w, 1e-12 * max(float(np.ptp(points, axis=0).max()), 1.0))
-    else:
-        w = np.ones(len(e))
-    g = sp.coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n))
-    return (g + g.T).tocsr()
-
-
-def _knn_graph(points: np.ndarray, k: int = KNN_NEIGHBOURS) -> sp.csr_matrix:
-    """Symmetrised k-nearest-neighbour graph with unit weights."""
-    n = len(points)
-    k = min(k, n - 1)
-    _, idx = cKDTree(points).query(points, k=k + 1)
-    rows = np.repeat(np.arange(n), k)
-    cols = idx[:, 1:].reshape(-1)
-    g = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
-    g = g.maximum(g.T)
-    g.data[:] = 1.0
-    return g
 
 
 # --------------------------------------------------------------------------------------------
@@ -251,7 +206,7 @@ def _centre_distances(pts, tri, rng, size, fraction) -> tuple[int, np.ndarray]:
     if tri is None:
         centre = int(rng.integers(n))
         return centre, np.linalg.norm(pts - pts[centre], axis=1)
-    graph = _mesh_graph(pts, tri, weighted=True)
+    graph = mesh_graph(pts, tri)
     _, labels = csgraph.connected_components(graph, directed=False)
     counts = np.bincount(labels)
     candidates = np.flatnonzero(counts[labels] > size)
@@ -633,7 +588,7 @@ def damage_shape(
                 )
             filled = _hermite_fill(pts, reg)
         else:
-            graph = _knn_graph(pts) if tri is None else _mesh_graph(pts, tri, weighted=False)
+            graph = neighbour_graph(pts, tri, k=KNN_NEIGHBOURS)
             filled = _harmonic_fill(pts, graph, reg)
         return Damage(filled, tri, reg, kept, mode)
     moved, used = _plane_fill(pts, reg, plane)
