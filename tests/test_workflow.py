@@ -84,12 +84,21 @@ def test_2d_run_writes_every_output(butterfly_run):
         arrays = np.load(res / "restored" / f"{sample}.npz", allow_pickle=False)
         assert contour.points.shape == (160, 2) == arrays["points"].shape
         assert np.all((arrays["confidence"] >= 0) & (arrays["confidence"] <= 1))
+        # measured points are exported as measured; repaired ones say which fill made them
+        kept = arrays["method"] == 0
+        assert np.allclose(arrays["points"][kept], arrays["measured"][kept])
+        assert set(np.unique(arrays["method"])) <= {0, 1, 2, 3}
+        assert arrays["reliable"].dtype == bool and arrays["predicted_error"] >= 0
         image = grey(res / "restored" / f"{sample}.png")
         assert image.shape == grey(path).shape  # the input image's size
         # The restored silhouette covers most of the input's foreground.
         original = grey(path) > 127
         overlap = (image > 0)[original].mean()
         assert overlap > 0.85
+    summary = pd.read_csv(res / "summary.tsv", sep="\t").set_index("sample")
+    assert summary.loc["b3", "repaired_fraction"] > 0.03  # b3's cut arc was repaired
+    intact = summary.drop(index="b3")
+    assert (intact["missing_fraction"] == 0).all()  # closed outlines get no null point
     for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png", "confidence/b3.png"]:
         img = grey(res / "figures" / fig)
         assert img.shape[1] > 200 and img.std() > 5

@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 #: Layout version of every record; bump it when a record's keys or dtypes change.
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 
 _DTYPES = {"f": np.float64, "i": np.int64, "b": np.bool_, "U": np.str_}
 _KINDS = {"f": "fiub", "i": "iub", "b": "b", "U": "U"}
@@ -391,9 +391,12 @@ class RefinementRecord(Artifact):
 class RestoredRecord(Artifact):
     """A restored sample in its own input coordinates (Sec. 4.1.2).
 
-    ``points``: exported shape (merge of measured and restored by confidence); ``restored``:
+    ``points``: exported shape (measured points kept, damaged regions repaired); ``restored``:
     the column of A; ``measured``: the column of D; ``observed``: per point; ``confidence``:
-    weight of the restoration in the merge.
+    how much of each exported point comes from the group; ``method``: per point, 0 measured,
+    1 + index into :data:`intrashape.repair.FILLS` for repaired points; ``reliable``: False
+    when the group predicted a missing part of this sample no better than a smooth fill;
+    ``predicted_error``: the largest held-out error of the fills used (RMS radii).
     """
 
     points: np.ndarray = spec("f", 2)
@@ -401,6 +404,9 @@ class RestoredRecord(Artifact):
     measured: np.ndarray = spec("f", 2)
     observed: np.ndarray = spec("b", 1)
     confidence: np.ndarray = spec("f", 1)
+    method: np.ndarray = spec("i", 1)
+    reliable: bool = spec("b")
+    predicted_error: float = spec("f")
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The fields as a dict (for :func:`intrashape.evaluate.restoration_error`)."""

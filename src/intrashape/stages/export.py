@@ -63,12 +63,14 @@ def export(
         dim,
         to_input,
     )
+    reliable = bool(refined.reliable[col])
     log.info(
-        "sample %s: %d points, %.1f%% restored from the group, mean confidence %.3f",
+        "sample %s: %d points, %.1f%% missing, %.1f%% repaired%s",
         sample,
         len(out.points),
         100 * (1 - out.observed.mean()),
-        out.confidence.mean(),
+        100 * np.mean(refined.method[:, col] > 0),
+        "" if reliable else "; NOT reliably restored (see results/summary.tsv)",
     )
     return RestoredRecord(
         points=out.points,
@@ -76,6 +78,9 @@ def export(
         measured=out.measured,
         observed=out.observed,
         confidence=out.confidence,
+        method=np.asarray(refined.method[:, col], dtype=np.int64),
+        reliable=reliable,
+        predicted_error=float(refined.predicted_error[col]),
     )
 
 

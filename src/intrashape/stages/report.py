@@ -49,6 +49,9 @@ def cluster_figure(
     )
 
 
+UNRELIABLE = "\nNOT reliably restored: the group predicts it no better than a smooth fill"
+
+
 def confidence_figure(restored: RestoredRecord, template: TemplateRecord, sample: str, path) -> str:
     """A restored shape coloured by the confidence of its points (Sec. 4.1.2)."""
     return plot_confidence(
@@ -56,7 +59,7 @@ def confidence_figure(restored: RestoredRecord, template: TemplateRecord, sample
         restored.confidence,
         path,
         faces=template.high_faces,
-        title=f"{sample}: confidence of the restoration",
+        title=f"{sample}: confidence of the restoration{'' if restored.reliable else UNRELIABLE}",
     )
 
 
@@ -66,6 +69,7 @@ def summary_figure(table: pd.DataFrame, path) -> str:
         table["sample"].tolist(),
         table["missing_fraction"].to_numpy(),
         table["residual"].to_numpy(),
-        table["flagged"].to_numpy(bool),
+        table["flagged"].to_numpy(bool)
+        | (table["flag_unreliable"].to_numpy(bool) if "flag_unreliable" in table else False),
         path,
     )

@@ -86,8 +86,8 @@ def resolutions(normalized: NormalizedShape, low: int | str, high: int | str) ->
     ``auto`` high: ``AUTO_HIGH`` points (1,000 for 2D outlines, 10,000 for 3D surfaces); a 3D
     template caps it at its own number of points (more points than the scan has add no
     measurement), an outline does not (it is resampled along its arc length, and a sparse
-    outline such as a wing's landmarks would otherwise leave a coarse polygon); ``auto`` low: a quarter of the high resolution,
-    at least 100.
+    outline such as a wing's landmarks would otherwise leave a coarse polygon); ``auto`` low: a
+    quarter of the high resolution, at least 100.
     """
     dim, count = normalized.points.shape[1], len(normalized.points)
     if high == "auto":
