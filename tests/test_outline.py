@@ -5,7 +5,7 @@ import pytest
 
 from intrashape.cyclic import cyclic_dp
 from intrashape.deform.outline import match_outline
-from intrashape.geometry.curves import contour_arclength, points_at_arclength
+from intrashape.geometry.curves import contour_arclength, points_at_arclength, resample_contour
 from intrashape.geometry.polygons import is_simple_polygon, points_in_polygon, segments_cross
 from intrashape.geometry.transforms import fit_similarity
 
@@ -46,15 +46,32 @@ def horseshoe(gap=0.03, n=800, width=0.35):
     )
 
 
-def copy_of(base, s_template, rng, *, n_points, mirror=True, cut=None):
-    """A rotated, mirrored, scaled, restarted, resampled copy, and the truth of each partner."""
+def articulate(points, degrees, centre=0.95, width=0.35):
+    """Bend the lobed outline's longest finger (polar angle ``centre``) about its base."""
+    angle = np.arctan2(points[:, 1] / 0.8, points[:, 0])
+    w = np.clip(1.0 - np.abs(np.angle(np.exp(1j * (angle - centre)))) / width, 0.0, 1.0)
+    w = np.clip(2.0 * w, 0.0, 1.0)  # the whole finger turns, its flanks blend into the palm
+    base = 1.2 * np.array([np.cos(centre), 0.8 * np.sin(centre)])
+    t = np.deg2rad(degrees) * w
+    rel = points - base
+    return base + np.column_stack(
+        [
+            np.cos(t) * rel[:, 0] - np.sin(t) * rel[:, 1],
+            np.sin(t) * rel[:, 0] + np.cos(t) * rel[:, 1],
+        ]
+    )
+
+
+def copy_of(base, s_template, rng, *, n_points, mirror=True, cut=None, bend=0.0):
+    """A rotated, mirrored, scaled, restarted, resampled (and articulated) copy, and the truth
+    of each template point's partner."""
     _, length = contour_arclength(base)
     rot = np.array([[np.cos(1.1), -np.sin(1.1)], [np.sin(1.1), np.cos(1.1)]])
     if mirror:
         rot = rot @ np.diag([-1.0, 1.0])
 
     def truth(s):
-        return 3.0 * points_at_arclength(base, s) @ rot.T + [5.0, -2.0]
+        return 3.0 * articulate(points_at_arclength(base, s), bend) @ rot.T + [5.0, -2.0]
 
     u = np.mod(0.37 * length + np.arange(n_points) * length / n_points, length)
     if cut is not None:  # drop an arc: the outline closes across its chord
@@ -85,6 +102,21 @@ def test_mirrored_restarted_copy_is_matched_in_order():
     assert match.transform.reflection and abs(match.transform.scale * 3.0 - 1.0) < 0.05
 
 
+def test_articulated_copy_is_matched_in_order():
+    rng = np.random.default_rng(11)
+    template, s, _ = template_of(lobed(), 300)
+    sample, truth, radius = copy_of(lobed(), s, rng, n_points=1700, mirror=True, bend=30.0)
+    assert is_simple_polygon(sample)
+    match = match_outline(template, sample)
+    assert match.reflected and match.observed.all()
+    err = np.linalg.norm(match.points - truth, axis=1) / radius
+    # rigid matching cannot follow the bent finger; the partners stay on it, in order
+    assert err.mean() < 0.02 and np.percentile(err, 95) < 0.06, (err.mean(), err.max())
+    d = np.mod(np.diff(np.r_[match.parameter, match.parameter[:1]]) + 0.5, 1.0) - 0.5
+    assert np.all(d * np.sign(np.median(d)) >= 0)
+    assert is_simple_polygon(match.points)
+
+
 def test_a_cut_arc_gets_null_points_and_a_closed_copy_none():
     rng = np.random.default_rng(3)
     template, s, length = template_of(lobed(), 300)
@@ -100,6 +132,37 @@ def test_a_cut_arc_gets_null_points_and_a_closed_copy_none():
     kept = match.observed & ~true_null
     assert np.mean(np.linalg.norm(match.points - truth, axis=1)[kept]) / radius < 0.01
     assert np.isnan(match.parameter[found]).all()
+
+
+def test_a_bite_is_matched_completely_and_found_by_the_group(rng):
+    from intrashape.damage import damage_shape
+    from intrashape.matrix import stack
+    from intrashape.restore import screen_group
+
+    template, _, _ = template_of(lobed(), 200)
+    t = np.linspace(0, 2 * np.pi, 1200, endpoint=False)
+    shapes = [  # a group: gently different copies of the same outline, evenly resampled
+        resample_contour(lobed() * (1.0 + 0.03 * np.sin(3 * t + k))[:, None], 1200)
+        * rng.uniform(0.9, 1.1)
+        for k in range(12)
+    ]
+    bite = damage_shape(
+        shapes[4], fraction=0.08, mode="bite", ordered=True, rng=np.random.default_rng(2)
+    )
+    shapes[4] = bite.points
+    matches = [match_outline(template, shape, allow_reflection=False) for shape in shapes]
+    assert all(m.observed.all() for m in matches)  # a bite leaves the outline closed
+    partners = [m.transform.apply(m.points) for m in matches]
+    matrix = stack(partners, [np.ones(len(template), bool)] * 12, [f"s{k}" for k in range(12)])
+    _, confidence = screen_group(matrix.D, matrix.observed, None, dim=2)
+    doubtful = confidence[:, 4] >= 0.5
+    centre, radius = bite.disk
+    on_bite = np.linalg.norm(matches[4].points - centre, axis=1) < radius
+    assert on_bite.sum() >= 5 and doubtful[on_bite].all()  # the bite is found
+    others = [k for k in range(12) if k != 4]
+    assert np.mean(confidence[:, others] >= 0.5) < 0.03  # few points of intact samples (1.7 %)
+    # Known limitation (issue 8 note): the bitten sample's partners slide along its outline
+    # around the bite, so much of that sample is doubtful too, not only the bite.
 
 
 def test_horseshoe_arms_do_not_jump():
