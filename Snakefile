@@ -16,9 +16,15 @@ include: "rules/restore.smk"
 include: "rules/export.smk"
 include: "rules/figures.smk"
 include: "rules/verify.smk"
+include: "rules/compare.smk"
 
 
 rule all:
     default_target: True
     input:
         all_targets,
+
+
+rule paper:
+    input:
+        paper_figures,

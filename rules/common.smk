@@ -178,4 +178,53 @@ def all_targets(wildcards):
     targets += cluster_figures(wildcards)
     if SHEET.damaged:
         targets.append("results/evaluation/restoration_error.tsv")
+    targets += COMPARE_OUTPUTS
     return targets
+
+
+COMPARE_OUTPUTS = [
+    f"results/compare/{name}.tsv"
+    for name in ("distance", "embedding", "separation", "regions", "region_samples")
+] + [
+    f"results/figures/compare/{name}.png"
+    for name in ("distance", "embedding", "filter", "biclusters", "regions")
+]
+
+
+def compare_settings():
+    """The `compare` section as keyword arguments of intrashape.stages.compare.compare."""
+    cfg, regions = config["compare"], config["compare"]["regions"]
+    return {
+        "linkage": cfg["linkage"],
+        "components": cfg["components"],
+        "cp_rank": cfg["cp_rank"],
+        "reference": regions["reference"],
+        "part": regions["filter"],
+        "c": regions["c"],
+        "threshold": regions["threshold"],
+        "z": regions["z"],
+        "spatial": None if regions["spatial"] == "none" else regions["spatial"],
+        "min_density": regions["min_density"],
+        "min_lift": regions["min_lift"],
+        "min_samples": regions["min_samples"],
+    }
+
+
+def paper_figures(wildcards):
+    """Every figure after the paper that the bundled data can make (target `paper`).
+
+    Figs. 7-9 (verification), 11-14 (dendrogram, clusters and restorations), 18 (distance
+    matrix), 19/24 (identifiable regions) and 23 (the RPCA filter).
+    """
+    verify = [
+        f"results/verify/{variant}/{name}.png"
+        for variant in config["verify"]["variants"]
+        for name in ("overview", "errors")
+    ]
+    return (
+        verify
+        + ["results/verify/c_study.png", "results/verify/c_curve.png"]
+        + ["results/figures/dendrogram.png"]
+        + cluster_figures(wildcards)
+        + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]
+    )

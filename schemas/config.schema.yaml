@@ -333,3 +333,100 @@ properties:
         minItems: 2
         description: Finer grid of c for the curve of verification error against c.
         default: [0.25, 0.5, 0.75, 1.0, 1.25, 1.6, 2.0, 3.0]
+  compare:
+    type: object
+    description: >-
+      Quantitative comparison of the restored group (Sec. 5, the `compare` rule): distance
+      matrix, similarity-tensor embeddings and identifiable regions (Algorithm 3).
+    additionalProperties: false
+    default: {}
+    properties:
+      linkage:
+        type: string
+        enum: [average, complete, single, ward, weighted]
+        description: Linkage of the dendrogram that orders the distance matrix (Fig. 18).
+        default: average
+      components:
+        type: integer
+        minimum: 1
+        description: >-
+          q, dimension of the PCA, Tucker (ranks q+1, q+1, q) and CP embeddings (at most the
+          number of samples minus 1).
+        default: 5
+      cp_rank:
+        type: [integer, "null"]
+        minimum: 1
+        description: >-
+          CP components of the similarity tensor; null uses 2 q, with which the CP reproduces
+          the q-truncated tensor exactly (its CP rank is at most 2 q).
+        default: null
+      regions:
+        type: object
+        description: Identifiable regions (Algorithm 3, Figs. 19, 23, 24).
+        additionalProperties: false
+        default: {}
+        properties:
+          reference:
+            type: string
+            enum: [median, mean]
+            description: >-
+              Shape the displacements are measured from: the paper's mean, or the point-wise
+              median (default: with the mean, the samples outside a sub-group are displaced by
+              the sub-group's share of its difference and partly join its region; measured in
+              benchmarks/README.md).
+            default: median
+          filter:
+            type: string
+            enum: [none, A, E]
+            description: >-
+              Robust PCA filter of the displacement matrix before binarisation: `A` its
+              low-rank part (the paper), `E` its sparse part, `none` (default: on planted
+              bulges no filter recovered the regions as well as or better than A; at c = 1 A
+              stays close to D, at c = 0.5 the sub-group's bulge moves to E).
+            default: none
+          c:
+            type: number
+            exclusiveMinimum: 0
+            description: lambda = c / sqrt(max(m, n)) of the RPCA filter (and of Fig. 23's comparison).
+            default: 1.0
+          threshold:
+            type: string
+            enum: [robust_z, otsu, gmm]
+            description: >-
+              Data-driven binarisation: `robust_z` sets a point in a sample when it exceeds the
+              point's median over the samples by z robust deviations (1.4826 x the median
+              absolute deviation, pooled over all points); `otsu` one global Otsu threshold;
+              `gmm` a two-component Gaussian mixture of all entries.
+            default: robust_z
+          z:
+            type: number
+            exclusiveMinimum: 0
+            description: Cut of `robust_z`, in robust standard deviations.
+            default: 3.0
+          spatial:
+            type: string
+            enum: [none, components, potts, potts+components]
+            description: >-
+              Spatial constraint on the regions (beyond the paper, its Sec. 6.2) over the
+              template's neighbour graph (outline order in 2D, mesh edges in 3D):
+              `components` splits every column group into connected pieces, `potts` charges
+              log2(M) bits per graph edge between different groups during the co-clustering.
+            default: components
+          min_density:
+            type: number
+            minimum: 0
+            maximum: 1
+            description: A block is distinctive if at least this share of its entries is set...
+            default: 0.5
+          min_lift:
+            type: number
+            minimum: 1
+            description: ... and its density is at least this multiple of the whole matrix's.
+            default: 2.0
+          min_samples:
+            type: integer
+            minimum: 1
+            description: >-
+              A region must be distinctive in at least this many samples (one sample's
+              deviation is not a sub-category's region).
+            default: 2

@@ -4,8 +4,8 @@ import scipy.sparse as sp
 from sklearn.metrics import adjusted_rand_score as ari
 
 from intrashape.compare.coclustering import CrossAssociations, block_code_cost, log_star, total_cost
-from intrashape.compare.spatial import contiguity, cycle_graph
 from intrashape.compare.planted import planted_blocks
+from intrashape.compare.spatial import contiguity, cycle_graph
 
 # 3 x 4 blocks; every pair of row (column) groups differs by >= 0.4 in some block
 DENS = np.array([[0.9, 0.1, 0.5, 0.1], [0.1, 0.9, 0.1, 0.5], [0.5, 0.1, 0.9, 0.9]])

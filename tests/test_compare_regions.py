@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from intrashape.compare.planted import planted_bulge
 from intrashape.compare.regions import (
     binarise,
     detect_regions,
@@ -10,7 +11,6 @@ from intrashape.compare.regions import (
     point_scores,
 )
 from intrashape.compare.spatial import contiguity, cycle_graph
-from intrashape.compare.planted import planted_bulge
 
 
 @pytest.fixture(scope="module")

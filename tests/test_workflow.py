@@ -48,10 +48,14 @@ def grey(path):
         return np.array(image.convert("L"))
 
 
-def write_scenario(workdir, rows, config):
+def write_scenario(workdir, rows, config, labels=None):
     workdir.mkdir(parents=True, exist_ok=True)
     sheet = workdir / "samples.tsv"
-    sheet.write_text("sample\tpath\n" + "".join(f"{s}\t{p}\n" for s, p in rows))
+    if labels is None:
+        sheet.write_text("sample\tpath\n" + "".join(f"{s}\t{p}\n" for s, p in rows))
+    else:
+        lines = "".join(f"{s}\t{p}\t{labels[s]}\n" for s, p in rows)
+        sheet.write_text("sample\tpath\tlabel\n" + lines)
     (workdir / "config.yaml").write_text(f"samples: {sheet}\n{config}")
     return sheet
 
@@ -65,11 +69,15 @@ damage: {samples: [b3], fraction: 0.12, mode: cut}
 """
 
 
+# Pose of the bundled butterflies (a visual annotation: "closed" = lateral view, wings folded)
+POSE = {f"b{k}": "closed" if k in (2, 6) else "open" for k in range(1, 8)}
+
+
 @pytest.fixture(scope="module")
 def butterfly_run(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("butterflies")
     rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 8)]
-    write_scenario(workdir, rows, BUTTERFLY_CONFIG)
+    write_scenario(workdir, rows, BUTTERFLY_CONFIG, labels=POSE)
     snakemake(workdir)
     return workdir, rows
 
@@ -93,6 +101,38 @@ def test_2d_run_writes_every_output(butterfly_run):
     for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png", "confidence/b3.png"]:
         img = grey(res / "figures" / fig)
         assert img.shape[1] > 200 and img.std() > 5
+
+
+def test_2d_run_compares_the_restored_shapes(butterfly_run):
+    workdir, rows = butterfly_run
+    res = workdir / "results" / "compare"
+    ids = [s for s, _ in rows]
+    dist = pd.read_csv(res / "distance.tsv", sep="\t", index_col="sample")
+    assert sorted(dist.index) == sorted(ids) and list(dist.columns) == list(dist.index)
+    D = dist.to_numpy()
+    np.testing.assert_allclose(D, D.T)
+    assert np.all(np.diag(D) == 0) and np.all(D[~np.eye(len(ids), dtype=bool)] > 0)
+    assert D.max() < 0.5  # template RMS radii: the butterflies differ, but not by their size
+    emb = pd.read_csv(res / "embedding.tsv", sep="\t")
+    assert list(emb["sample"]) == ids and set(emb["label"]) == {"open", "closed"}
+    assert emb.set_index("sample").loc["b3", "damaged"]
+    pca = emb[[f"pca_{k}" for k in range(1, 6)]].to_numpy()
+    tucker = emb[[f"tucker_{k}" for k in range(1, 6)]].to_numpy()
+    # the Tucker embedding of the similarity tensor is sqrt(N) x the PCA scores (up to signs)
+    np.testing.assert_allclose(np.abs(tucker), np.sqrt(len(ids)) * np.abs(pca), atol=1e-6)
+    sep = pd.read_csv(res / "separation.tsv", sep="\t").set_index("embedding")
+    assert {"PCA q=5", "Tucker (6,6,5)", "CP R=5"} <= set(sep.index)
+    assert sep["nn_accuracy"].dropna().between(0, 1).all()
+    regions = pd.read_csv(res / "regions.tsv", sep="\t")
+    region_samples = pd.read_csv(res / "region_samples.tsv", sep="\t")
+    assert list(regions.columns) == ["region", "point"]
+    assert list(region_samples.columns) == ["region", "sample"]
+    assert regions["point"].between(0, 159).all()  # template points k of the 160
+    assert set(region_samples["sample"]) <= set(ids)
+    assert set(regions["region"]) == set(region_samples["region"])
+    for fig in ["distance", "embedding", "filter", "biclusters", "regions"]:
+        img = grey(workdir / "results" / "figures" / "compare" / f"{fig}.png")
+        assert img.shape[1] > 300 and img.std() > 5
 
 
 def test_2d_damaged_butterfly_is_restored_closer_to_its_original(butterfly_run):
@@ -187,6 +227,7 @@ def copied_run(tmp_path_factory):
         "stages/export.py",
         "deform/base.py",
         "geometry/curves.py",
+        "compare/coclustering.py",
     ],
 )
 def test_editing_a_module_reruns_exactly_the_rules_that_import_it(copied_run, module):

@@ -254,8 +254,9 @@ class RegionResult:
     D : (N, M) displacement matrix
     filtered : FilterResult
     binary : Binarisation
-    model : CrossAssociations
-        The fitted co-clustering of ``binary.B``.
+    model : CrossAssociations or None
+        The fitted co-clustering of ``binary.B`` (None when B is all zeros or all ones:
+        then no point stands out and ``regions`` is empty).
     background : float
         Density of ones in ``binary.B``.
     """
@@ -355,7 +356,8 @@ def detect_regions(
     Raises
     ------
     ValueError
-        From the steps above, or if ``spatial`` is set without a graph.
+        From the steps above, or if ``spatial`` is set without a graph. A binarised matrix
+        without any one (or without any zero) is no error: it gives no region.
 
     Notes
     -----
@@ -377,11 +379,12 @@ def detect_regions(
     filt = filter_displacements(D, part=part, c=c)
     binz = binarise(filt.X, method=threshold, z=z, scale=scale, random_state=random_state)
     B = binz.B
-    if not B.any() or B.all():
-        raise ValueError("the binarised matrix is constant; no region can be found")
+    params = dict(reference=reference, part=part, threshold=threshold, spatial=spatial)
+    bg = float(B.mean())
+    if not B.any() or B.all():  # nothing stands out (or everything does): no region
+        return RegionResult([], D, filt, binz, None, bg, params)
     model = CrossAssociations(spatial=spatial, random_state=random_state, **ca_params)
     model.fit(B, graph=graph)
-    bg = float(B.mean())
     dens = model.block_density_
     N = B.shape[0]
     regions = []
@@ -396,7 +399,6 @@ def detect_regions(
         d = float(B[np.ix_(samples, points)].mean())
         regions.append(Region(points, samples, d, d / bg))
     regions.sort(key=lambda r: -r.density * r.points.size * r.samples.size)
-    params = dict(reference=reference, part=part, threshold=threshold, spatial=spatial)
     return RegionResult(regions, D, filt, binz, model, bg, params)
 
 
