@@ -88,6 +88,7 @@ def planted_regions(template_outline, seed):
     rows = []
     for name, kw in settings.items():
         kw = {"reference": "median", "part": "none", "threshold": "robust_z", **kw}
+        kw["min_points"] = 3  # the workflow's default (compare.regions.min_points)
         start = time.perf_counter()
         res = detect_regions(pb.P, graph=graph if kw["spatial"] else None, random_state=seed, **kw)
         sec = time.perf_counter() - start
@@ -110,6 +111,7 @@ def planted_regions(template_outline, seed):
                 "sample_precision": best["samples"]["precision"],
                 "sample_recall": best["samples"]["recall"],
                 "union_point_precision": sc["union"]["precision"],
+                "union_point_recall": sc["union"]["recall"],
                 "contiguity": contig,
                 "seconds": sec,
             }
@@ -206,19 +208,20 @@ def main(argv=None):
     print(markdown(sep), flush=True)
 
     gen_rows = []
-    wing_regions = detect_regions(P, graph=cycle_graph(P.shape[1]), spatial="components")
+    wing_regions = detect_regions(
+        P, graph=cycle_graph(P.shape[1]), spatial="components", min_points=3
+    )
     for t, r in enumerate(wing_regions.regions):
         g, c = np.unique(genus[r.samples], return_counts=True)
         mix = ", ".join(f"{a} {b}" for a, b in sorted(zip(g, c, strict=True), key=lambda x: -x[1]))
-        pts = f"{r.points.min()}-{r.points.max()}"
+        pts = ",".join(map(str, r.points)) if r.points.size <= 8 else f"{r.points.size} points"
         gen_rows.append(
-            {
-                "region": f"wings {t}",
-                "points": f"{r.points.size} ({pts})",
-                "samples": f"{r.samples.size}: {mix}",
-            }
+            {"region": f"wings {t}", "points": pts, "samples": f"{r.samples.size}: {mix}"}
         )
-    sections.append(("Regions of the mosquito wings (default settings)", pd.DataFrame(gen_rows)))
+    totals = sorted(zip(names, counts, strict=True), key=lambda x: -x[1])
+    totals = ", ".join(f"{a} {b}" for a, b in totals)
+    title = f"Regions of the mosquito wings (default settings; all wings: {totals})"
+    sections.append((title, pd.DataFrame(gen_rows)))
 
     planted = pd.DataFrame(planted_regions(rec.reference, args.seed))
     sections.append(

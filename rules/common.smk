@@ -207,6 +207,7 @@ def compare_settings():
         "min_density": regions["min_density"],
         "min_lift": regions["min_lift"],
         "min_samples": regions["min_samples"],
+        "min_points": regions["min_points"],
     }
 
 

@@ -430,3 +430,10 @@ properties:
               A region must be distinctive in at least this many samples (one sample's
               deviation is not a sub-category's region).
             default: 2
+          min_points:
+            type: integer
+            minimum: 1
+            description: >-
+              ... and it must have at least this many template points (one or two points are a
+              correspondence glitch or a fragment of the `components` split).
+            default: 3

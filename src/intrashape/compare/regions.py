@@ -311,6 +311,7 @@ def detect_regions(
     min_lift=2.0,
     max_sample_fraction=0.999,
     min_samples=2,
+    min_points=1,
     random_state=0,
     **ca_params,
 ) -> RegionResult:
@@ -345,6 +346,9 @@ def detect_regions(
     min_samples : int
         Nor is one distinctive in fewer samples: a single sample's deviation (one unusual
         specimen, or a restoration artefact) is not a sub-category's region.
+    min_points : int
+        Nor is one of fewer template points (a point or two are a correspondence glitch, or
+        a fragment left by the ``components`` split).
     random_state : int
     **ca_params
         Further parameters of :class:`~intrashape.compare.coclustering.CrossAssociations`.
@@ -396,6 +400,8 @@ def detect_regions(
         if samples.size > max_sample_fraction * N or samples.size < min_samples:
             continue
         points = np.flatnonzero(model.column_labels_ == j)
+        if points.size < min_points:
+            continue
         d = float(B[np.ix_(samples, points)].mean())
         regions.append(Region(points, samples, d, d / bg))
     regions.sort(key=lambda r: -r.density * r.points.size * r.samples.size)

@@ -2,11 +2,19 @@
 
 ``engine`` draws shapes (meshes, clouds, contours, null points) and writes size-capped PNGs;
 one module per family of figures builds on it: ``clustering`` (dendrogram), ``restoration``
-(cluster galleries, summary, confidence) and ``verification`` (error bars, overviews, the c
-study and curve). Every public name is importable from ``intrashape.figures``.
+(cluster galleries, summary, confidence), ``verification`` (error bars, overviews, the c
+study and curve) and ``comparison`` (distance matrix, embeddings, Alg. 3's matrices and
+regions). Every public name is importable from ``intrashape.figures``.
 """
 
 from intrashape.figures.clustering import plot_dendrogram
+from intrashape.figures.comparison import (
+    plot_biclusters,
+    plot_distance_matrix,
+    plot_embeddings,
+    plot_filter_effect,
+    plot_regions,
+)
 from intrashape.figures.engine import draw_shape
 from intrashape.figures.restoration import (
     plot_cluster_gallery,
@@ -22,11 +30,16 @@ from intrashape.figures.verification import (
 
 __all__ = [
     "draw_shape",
+    "plot_biclusters",
     "plot_cluster_gallery",
     "plot_confidence",
     "plot_dendrogram",
+    "plot_distance_matrix",
+    "plot_embeddings",
     "plot_error_curve",
+    "plot_filter_effect",
     "plot_parameter_study",
+    "plot_regions",
     "plot_restoration_summary",
     "plot_verification_bars",
     "plot_verification_overview",

@@ -195,7 +195,11 @@ def plot_filter_effect(panels, path, *, ids=None, unit=UNIT, title=None):
     str
         The path written.
     """
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 1.0 + 1.9 * len(panels)), squeeze=False)
+    n_rows = max(np.shape(X)[0] for _, X in panels)
+    panel_h = max(1.9, 0.13 * min(n_rows, 40))
+    fig, axes = plt.subplots(
+        len(panels), 1, figsize=(9, 1.0 + panel_h * len(panels)), squeeze=False
+    )
     for ax, (name, X) in zip(axes[:, 0], panels, strict=True):
         X = np.asarray(X)
         if X.dtype == bool:
@@ -219,7 +223,7 @@ def plot_filter_effect(panels, path, *, ids=None, unit=UNIT, title=None):
         ax.set_title(name, fontsize=9)
         ax.set_ylabel("sample", fontsize=8)
         if ids is not None and len(ids) <= 40:
-            ax.set_yticks(range(len(ids)), list(ids), fontsize=max(4, 8 - len(ids) // 10))
+            ax.set_yticks(range(len(ids)), list(ids), fontsize=6)
         ax.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel("template point k", fontsize=8)
     fig.suptitle(
@@ -252,7 +256,12 @@ def plot_biclusters(B, row_labels, column_labels, regions, path, *, ids=None, ti
     n, m = B.shape
     names = check_ids(ids, n, "ids")
     ro = np.argsort(row_labels, kind="stable")
-    co = np.argsort(column_labels, kind="stable")
+    # the regions' columns first, region by region (their blocks then read as in Fig. 24),
+    # the other columns after them by group
+    rank = np.full(m, len(regions), dtype=float)
+    for t, (points, _) in enumerate(regions):
+        rank[np.asarray(points, int)] = t
+    co = np.lexsort((np.asarray(column_labels), rank))
     fig, ax = plt.subplots(figsize=(9, 1.5 + 0.12 * min(n, 60)))
     ax.imshow(
         B[np.ix_(ro, co)],
@@ -261,9 +270,9 @@ def plot_biclusters(B, row_labels, column_labels, regions, path, *, ids=None, ti
         interpolation="nearest",
     )
     for b in np.flatnonzero(np.diff(np.asarray(row_labels)[ro])):
-        ax.axhline(b + 0.5, color="tab:blue", lw=0.8)
+        ax.axhline(b + 0.5, color="0.6", lw=0.5)
     for b in np.flatnonzero(np.diff(np.asarray(column_labels)[co])):
-        ax.axvline(b + 0.5, color="tab:blue", lw=0.8)
+        ax.axvline(b + 0.5, color="0.8", lw=0.3)
     row_pos = np.empty(n, int)
     row_pos[ro] = np.arange(n)
     col_pos = np.empty(m, int)
@@ -283,8 +292,11 @@ def plot_biclusters(B, row_labels, column_labels, regions, path, *, ids=None, ti
         handles.append(Line2D([], [], color=colour, lw=2, label=f"region {t}"))
     if n <= 40:
         ax.set_yticks(range(n), [names[i] for i in ro], fontsize=6)
-    ax.set_xlabel("template points, reordered by column group", fontsize=8)
-    ax.set_ylabel("samples, reordered by row group", fontsize=8)
+    ax.set_xlabel(
+        "template points: the regions' first, then the other column groups (grey lines)",
+        fontsize=8,
+    )
+    ax.set_ylabel("samples by row group", fontsize=8)
     if handles:
         ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.set_title(title or "Binary matrix reordered by cross-associations (Fig. 24)", fontsize=10)
@@ -303,7 +315,9 @@ def _runs(sorted_positions):
     return [(int(p[a]), int(p[b])) for a, b in zip(starts, ends, strict=True)]
 
 
-def plot_regions(reference, regions, path, *, shapes=None, ids=None, faces=None, title=None):
+def plot_regions(
+    reference, regions, path, *, shapes=None, ids=None, faces=None, title=None, max_regions=8
+):
     """Identifiable regions drawn on the shapes (Figs. 19 and 24, right).
 
     One row per region: the reference shape with the region's points in colour, then up to
@@ -322,6 +336,8 @@ def plot_regions(reference, regions, path, *, shapes=None, ids=None, faces=None,
     faces : (n_faces, 3) int array or None
         Triangles of a 3D template.
     title : str or None
+    max_regions : int
+        Draw at most this many regions (the first ones; all are in the tables).
 
     Returns
     -------
@@ -329,7 +345,8 @@ def plot_regions(reference, regions, path, *, shapes=None, ids=None, faces=None,
         The path written.
     """
     ref = np.asarray(reference, dtype=float)
-    rows = regions if regions else [(np.array([], int), np.array([], int))]
+    shown = list(regions)[:max_regions]
+    rows = shown if shown else [(np.array([], int), np.array([], int))]
     n_cols = 1 + (0 if shapes is None else min(5, max(len(s) for _, s in rows)))
     names = check_ids(ids, 0 if shapes is None else len(shapes), "ids")
     sets = [ref] + ([] if shapes is None else list(shapes))
@@ -360,6 +377,9 @@ def plot_regions(reference, regions, path, *, shapes=None, ids=None, faces=None,
             head = f"region {r}: {len(points)} points\n" if c == 0 and regions else ""
             ax.set_title(head + name if regions else "no region found", fontsize=8)
     fig.suptitle(title or "Identifiable regions (Alg. 3; Figs. 19, 24)", fontsize=11)
-    fig.text(0.01, 0.005, "coloured: the region's template points; grey: the rest", fontsize=7)
+    note = "coloured: the region's template points; grey: the rest"
+    if len(regions) > len(shown):
+        note += f"; the first {len(shown)} of {len(regions)} regions"
+    fig.text(0.01, 0.005, note, fontsize=7)
     fig.tight_layout(rect=(0, 0.02, 1, 0.96))
     return _save(fig, path)

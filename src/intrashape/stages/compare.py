@@ -115,6 +115,7 @@ def compare(
     min_density: float = 0.5,
     min_lift: float = 2.0,
     min_samples: int = 2,
+    min_points: int = 3,
     seed: int = 0,
     log=LOG,
 ) -> Comparison:
@@ -142,7 +143,7 @@ def compare(
     cp_rank : int or None
         CP components; None uses 2 q, with which the CP reproduces the q-truncated tensor
         exactly (its CP rank is at most 2 q, see :mod:`intrashape.compare.tensor`).
-    reference, part, c, threshold, z, spatial, min_density, min_lift, min_samples
+    reference, part, c, threshold, z, spatial, min_density, min_lift, min_samples, min_points
         ``compare.regions.*`` (:func:`intrashape.compare.regions.detect_regions`); ``part``
         is ``"none"``, ``"A"`` (the paper's filter) or ``"E"``; ``spatial`` None or
         ``"components"``, ``"potts"``, ``"potts+components"``.
@@ -221,6 +222,7 @@ def compare(
         min_density=min_density,
         min_lift=min_lift,
         min_samples=min_samples,
+        min_points=min_points,
         random_state=seed,
     )
     model = found.model
