@@ -344,8 +344,12 @@ def _shape_grid(
     null_style="auto",
     point_size=2.0,
     panel_height=2.3,
+    note=None,
 ):
-    """Draw ``panels`` (rows of (points, mask, colour) or None) on a grid laid out in inches."""
+    """Draw ``panels`` (rows of (points, mask, colour) or None) on a grid laid out in inches.
+
+    ``note``: a line of explanation (e.g. of the marks) under the grid.
+    """
     n_rows = len(panels)
     if limits is None:
         uvs = []
@@ -369,7 +373,8 @@ def _shape_grid(
             lines = max((str(t).count("\n") + 1 for t in col_titles[r] if t), default=0)
         title_h.append(0.05 + 0.17 * lines)
     fig_w = left + n_cols * (w + gap)
-    fig_h = top + sum(title_h) + n_rows * (h + gap)
+    bottom = 0.3 if note else 0.0
+    fig_h = top + sum(title_h) + n_rows * (h + gap) + bottom
     fig = plt.figure(figsize=(fig_w, fig_h))
     y = fig_h - top
     for r, row in enumerate(panels):
@@ -399,4 +404,6 @@ def _shape_grid(
         y -= gap
     if title:
         fig.suptitle(title, fontsize=12, y=1 - 0.1 / fig_h, va="top")
+    if note:
+        fig.text(0.05 / fig_w, 0.08 / fig_h, note, fontsize=7, va="bottom", wrap=True)
     return _save(fig, path)

@@ -93,6 +93,17 @@ def plot_cluster_gallery(
     if max_columns < 1:
         raise ValueError(f"max_columns must be >= 1, got {max_columns}")
     n_cols = min(n, max_columns)
+    style = "omit" if null_style == "auto" and faces is not None else null_style
+    if style == "omit":
+        note = "holes in the inputs: null points (no partner within match.max_distance)"
+    elif style == "red":
+        note = "red in the inputs: null points (no partner within match.max_distance)"
+    else:
+        note = (
+            "red dots: null points (template points with no partner within match.max_distance), "
+            "drawn where D holds them: on the sample's bounding box (match.substitute)"
+        )
+    note += "; bottom rows: the masked-RPCA restorations (Eq. 15)"
     panels, labels, titles = [], [], []
     for start in range(0, n, n_cols):
         idx = range(start, min(start + n_cols, n))
@@ -111,6 +122,7 @@ def plot_cluster_gallery(
         col_titles=titles,
         title=title,
         null_style=null_style,
+        note=note,
     )
 
 
@@ -163,10 +175,10 @@ def plot_restoration_summary(
     normal, hot = "#4c78a8", "#d62728"
     colours = np.where(fl, hot, normal)
     a1.bar(x, mf, color=colours, edgecolor=np.where(fl, "black", "none"))
-    a1.set_ylabel("missing fraction")
+    a1.set_ylabel("missing fraction\n(of template points)")
     a1.set_ylim(0, max(1e-3, min(1.0, float(np.nanmax(mf)) * 1.15)))
     a2.bar(x, rs, color=colours, edgecolor=np.where(fl, "black", "none"))
-    a2.set_ylabel("relative residual |E|")
+    a2.set_ylabel("relative residual\n||E|| / ||D|| (unitless)")
     a2.set_ylim(0, max(1e-12, float(np.nanmax(rs))) * 1.1 if np.isfinite(rs).any() else 1)
     a2.set_xticks(x, ids, rotation=90 if n > 8 or max(map(len, ids)) > 6 else 0, fontsize=8)
     for t, f in zip(a2.get_xticklabels(), fl, strict=True):
@@ -250,7 +262,11 @@ def plot_confidence(
         linewidth=1.5,
     )
     cax = fig.add_axes((0.84, 0.15, 0.035, 0.7))
-    fig.colorbar(ScalarMappable(norm=norm, cmap=cm), cax=cax, label="confidence")
+    fig.colorbar(
+        ScalarMappable(norm=norm, cmap=cm),
+        cax=cax,
+        label="confidence: 1 = restored position used,\n0 = measured position kept",
+    )
     if title:
         ax.set_title(title, fontsize=11)
     return _save(fig, path)

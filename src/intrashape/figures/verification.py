@@ -32,7 +32,7 @@ def plot_verification_bars(
     path,
     *,
     title="Verification: error against ground truth",
-    ylabel="mean displacement to ground truth",
+    ylabel="mean displacement to ground truth (RMS radii)",
 ):
     """Plot grouped bars of the verification error per sample and method (the paper's Fig. 8).
 
@@ -279,6 +279,7 @@ def plot_error_curve(
     title="Verification error against c",
     ylabel="mean verification error",
     logx: bool = False,
+    logy: bool | None = None,
 ):
     """Plot the mean verification error against c, one curve per setting.
 
@@ -298,6 +299,9 @@ def plot_error_curve(
         Title and y label.
     logx : bool
         Logarithmic c axis.
+    logy : bool or None
+        Logarithmic error axis; None chooses it when the positive errors span more than a
+        factor of 20 (one large error would squash the other points on a linear axis).
 
     Returns
     -------
@@ -347,6 +351,11 @@ def plot_error_curve(
             ax.scatter([c[k]], [e[i, k]], s=110, facecolors="none", edgecolors=col, zorder=3)
     if logx:
         ax.set_xscale("log")
+    positive = e[np.isfinite(e) & (e > 0)]
+    if logy is None:
+        logy = positive.size > 1 and positive.max() > 20 * positive.min()
+    if logy:
+        ax.set_yscale("log")
     ax.set_xlabel("c  (lambda = c / sqrt(max(m, n)))")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

@@ -148,6 +148,7 @@ def c_curve(
         figure,
         labels=methods,
         title="Verification error against c (held-out originals)",
+        ylabel="mean displacement to the truth (RMS radii)",
     )
     return study.table
 
