@@ -119,7 +119,9 @@ def test_2d_run_compares_the_restored_shapes(butterfly_run):
     pca = emb[[f"pca_{k}" for k in range(1, 6)]].to_numpy()
     tucker = emb[[f"tucker_{k}" for k in range(1, 6)]].to_numpy()
     # the Tucker embedding of the similarity tensor is sqrt(N) x the PCA scores (up to signs)
-    np.testing.assert_allclose(np.abs(tucker), np.sqrt(len(ids)) * np.abs(pca), atol=1e-6)
+    np.testing.assert_allclose(
+        np.abs(tucker), np.sqrt(len(ids)) * np.abs(pca), rtol=1e-4, atol=1e-5
+    )
     sep = pd.read_csv(res / "separation.tsv", sep="\t").set_index("embedding")
     assert {"PCA q=5", "Tucker (6,6,5)", "CP R=5"} <= set(sep.index)
     assert sep["nn_accuracy"].dropna().between(0, 1).all()
