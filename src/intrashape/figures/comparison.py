@@ -352,7 +352,7 @@ def plot_regions(
     sets = [ref] + ([] if shapes is None else list(shapes))
     limits = _limits([_screen(s, "front") for s in sets])
     w, h = _panel_size(limits, height=2.2)
-    fig = plt.figure(figsize=(0.3 + n_cols * (w + 0.1), 0.6 + len(rows) * (h + 0.35)))
+    fig = plt.figure(figsize=(max(4.5, 0.3 + n_cols * (w + 0.1)), 0.6 + len(rows) * (h + 0.35)))
     for r, (points, samples) in enumerate(rows):
         colour = _REGION_COLOURS[r % 10]
         values = np.zeros(len(ref))

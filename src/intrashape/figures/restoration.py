@@ -262,11 +262,8 @@ def plot_confidence(
         linewidth=1.5,
     )
     cax = fig.add_axes((0.84, 0.15, 0.035, 0.7))
-    fig.colorbar(
-        ScalarMappable(norm=norm, cmap=cm),
-        cax=cax,
-        label="confidence: 1 = restored position used,\n0 = measured position kept",
-    )
+    bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cm), cax=cax)
+    bar.set_label("confidence: 1 = restored position used, 0 = measurement kept", fontsize=8)
     if title:
         ax.set_title(title, fontsize=11)
     return _save(fig, path)
