@@ -123,7 +123,7 @@ def test_2d_run_compares_the_restored_shapes(butterfly_run):
         np.abs(tucker), np.sqrt(len(ids)) * np.abs(pca), rtol=1e-4, atol=1e-5
     )
     sep = pd.read_csv(res / "separation.tsv", sep="\t").set_index("embedding")
-    assert {"PCA q=5", "Tucker (6,6,5)", "CP R=5"} <= set(sep.index)
+    assert {"PCA q=5", "Tucker (6,6,5)", "CP R=10", "clusters (Sec. 4.1)"} <= set(sep.index)
     assert sep["nn_accuracy"].dropna().between(0, 1).all()
     regions = pd.read_csv(res / "regions.tsv", sep="\t")
     region_samples = pd.read_csv(res / "region_samples.tsv", sep="\t")
