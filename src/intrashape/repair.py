@@ -225,6 +225,7 @@ def repair_samples(
     n_validation: int = 5,
     keep_factor: float = 2.0,
     ring_factor: float = 2.0,
+    min_region: int = 3,
     seed: int = 0,
 ) -> dict[int, SampleRepair]:
     """Repair the damaged regions of the ``targets`` samples of a group (see the module doc).
@@ -258,6 +259,9 @@ def repair_samples(
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
+    min_region : int
+        Corrupted (not missing) regions of fewer points are kept as measured without
+        validation.
     seed : int
 
     Returns
@@ -275,8 +279,13 @@ def repair_samples(
         repairs = []
         simple = P.shape[2] == 2 and is_simple_polygon(P[j])
         for region in _regions(~trusted[j], graph):
-            ring = _ring(region, trusted[j], distances, ring_width)
             missing = bool((~observed[j, region]).any())
+            if not missing and len(region) < min_region:
+                # a doubtful point or two is no region to judge: kept as measured
+                repairs.append(RegionRepair(region, False, "kept", {}, {}, float("nan")))
+                conf[region] = 0.0
+                continue
+            ring = _ring(region, trusted[j], distances, ring_width)
             errors, worst, ring_typical = _validate(
                 P, trusted, j, region, ring, graph, distances, ring_width, restore,
                 n_validation, rng,
@@ -341,15 +350,21 @@ def _validate(P, trusted, j, region, ring, graph, distances, width, restore, n_v
         nan = {k: float("nan") for k in FILLS}
         return nan, nan, float("nan")
     chosen = rng.choice(pool, size=min(n_val, len(pool)), replace=False)
-    hidden = trusted.copy()
-    hidden[np.ix_(chosen, region)] = False
-    A_cv = restore(P, hidden)
-    for v in chosen:
-        ring_v = _ring(region, hidden[v], distances, width)
-        candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
-        rings.append(ring_error)
-        for k, fill in candidates.items():
-            errors[k].append(float(np.linalg.norm(fill[region] - P[v, region], axis=1).mean()))
+    # hide the region in at most a quarter of the group at once: hidden together with the
+    # sample's own loss, a larger share leaves too few observed samples there, and the low-rank
+    # fit (whose lambda is small for long shape vectors) then shrinks towards zero
+    batch = max(1, (n - 1) // 4)
+    for start in range(0, len(chosen), batch):
+        part = chosen[start : start + batch]
+        hidden = trusted.copy()
+        hidden[np.ix_(part, region)] = False
+        A_cv = restore(P, hidden)
+        for v in part:
+            ring_v = _ring(region, hidden[v], distances, width)
+            candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
+            rings.append(ring_error)
+            for k, fill in candidates.items():
+                errors[k].append(float(np.linalg.norm(fill[region] - P[v, region], axis=1).mean()))
     median = {k: float(np.median(e)) if e else float("nan") for k, e in errors.items()}
     worst = {k: float(np.max(e)) if e else float("nan") for k, e in errors.items()}
     return median, worst, float(np.median(rings))
