@@ -158,7 +158,7 @@ def test_not_converged_is_falsy_with_message():
         (dict(D=np.ones((4, 3)), c=0.0), "c must be a positive"),
         (dict(D=np.ones((4, 3)), c=-1.0), "c must be a positive"),
         (dict(D=np.ones((4, 3)), lam=-0.1), "lam must be a positive"),
-        (dict(D=np.ones((4, 3)), tol=0.0), "tol must be positive"),
+        (dict(D=np.ones((4, 3)), tol=0.0), "tol must be a positive"),
         (dict(D=np.ones((4, 3)), max_iter=0), "max_iter must be a positive integer"),
         (dict(D=np.ones((4, 3)), dtype=np.int32), "dtype must be"),
         (dict(D=np.zeros((4, 3))), "D is zero on the observed entries"),

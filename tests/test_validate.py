@@ -51,4 +51,11 @@ def test_valid_input_comes_back_converted():
     assert pts.dtype == np.float64 and pts.shape == (2, 3)
     faces = check_faces(np.array([[0.0, 1.0, 2.0]]), 3)
     assert faces.dtype == np.int64
-    assert check_positive("2", "c") == 2.0
+    assert check_positive(np.int64(2), "c") == 2.0 and check_positive(np.array(2.5), "c") == 2.5
+
+
+@pytest.mark.parametrize("value", ["2", b"2", True, None, [1.0]])
+def test_check_positive_refuses_non_numbers(value):
+    # a string is not silently converted: masked_rpca(c="1") must not run with c = 1
+    with pytest.raises(TypeError, match="c must be a real number, got"):
+        check_positive(value, "c")

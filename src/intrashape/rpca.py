@@ -68,6 +68,11 @@ class RPCAResult:
 
 
 def _validate_matrix(D, mask):
+    if isinstance(D, np.ma.MaskedArray):
+        # a masked entry is a missing one: combine numpy.ma's mask with Omega
+        observed = ~np.ma.getmaskarray(D)
+        mask = observed if mask is None else np.asarray(mask) & observed
+        D = np.ma.getdata(D)
     D = np.asarray(D)
     if D.ndim != 2:
         raise ValueError(f"D must be a 2-D array, got {D.ndim} dimension(s)")
@@ -85,6 +90,13 @@ def _validate_matrix(D, mask):
             raise ValueError(f"mask shape {mask.shape} does not match D shape {D.shape}")
         if not mask.any():
             raise ValueError("mask has no observed entries")
+        empty = np.flatnonzero(~mask.any(axis=0))
+        if empty.size:
+            raise ValueError(
+                f"column(s) {empty.tolist()} of D have no observed entries: nothing of them "
+                f"is measured, so masked RPCA cannot restore them; leave them out and complete "
+                f"them from the group's low-rank part (complete_from_low_rank), if at all"
+            )
         if mask.all():
             mask = None
     return D, mask
@@ -141,7 +153,8 @@ def masked_rpca(
     D : (m, n) float array
         Data matrix, one sample per column (Eqs. 12-13). Must be finite on Omega; entries off
         Omega may hold anything, including NaN (they are replaced by 0 internally and never
-        influence the result).
+        influence the result). A :class:`numpy.ma.MaskedArray`'s masked entries are missing
+        (combined with ``mask``). Any scale works: D is scaled by a power of two internally.
     mask : (m, n) bool array or None
         Omega: True where the entry is observed. None means everything is observed and the
         plain problem Eq. (7) is solved.
@@ -167,8 +180,11 @@ def masked_rpca(
     ------
     ValueError
         If D is not 2-D, has fewer than 2 columns or rows, is not finite on Omega or is zero
-        there; if the mask is not boolean, has the wrong shape or observes nothing; if c, lam,
-        tol or max_iter are not positive; if dtype is not float32/float64.
+        there; if the mask is not boolean, has the wrong shape, observes nothing or observes
+        nothing of some column (a sample with no measured entry cannot be restored); if c,
+        lam, tol or max_iter are not positive; if dtype is not float32/float64.
+    TypeError
+        If c, lam or tol is not a real number (e.g. the string ``"1"``).
 
     Notes
     -----
@@ -230,12 +246,11 @@ def masked_rpca(
         wd = np.dtype(dtype)
         if wd not in (np.dtype(np.float64), np.dtype(np.float32)):
             raise ValueError(f"dtype must be numpy.float64 or numpy.float32, got {wd}")
-    check_positive(c, "c")
+    c = check_positive(c, "c")
     if lam is not None:
-        check_positive(lam, "lam")
-    if not np.isfinite(tol) or tol <= 0:
-        raise ValueError(f"tol must be positive, got {tol!r}")
-    if int(max_iter) != max_iter or max_iter < 1:
+        lam = check_positive(lam, "lam")
+    tol = check_positive(tol, "tol")
+    if isinstance(max_iter, bool) or int(max_iter) != max_iter or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
     max_iter = int(max_iter)
 
@@ -266,9 +281,18 @@ def masked_rpca(
         Dw = np.array(Dv, dtype=wd, order="C", copy=True)
 
     m, n = Dw.shape
-    normF = float(np.linalg.norm(Dw.ravel()))
-    if normF == 0.0:
+    # The problem is homogeneous (D -> s D gives A -> s A, E -> s E), so D is scaled by a
+    # power of two (exact in floating point) to a largest entry in [1, 2): entries near 1e300
+    # would overflow the Gram matrix and entries near 1e-300 underflow the norms.
+    peak = float(np.max(np.abs(Dw))) if Dw.size else 0.0
+    if peak == 0.0:
         raise ValueError("D is zero on the observed entries; nothing to decompose")
+    if not np.isfinite(peak):
+        raise ValueError(f"D has entries too large for {wd} ({peak:g}); use float64")
+    exponent = int(np.frexp(peak)[1]) - 1
+    if exponent:
+        np.ldexp(Dw, -exponent, out=Dw)
+    normF = float(np.linalg.norm(Dw.ravel()))
     norm2 = _spectral_norm(Dw)
     norminf = float(max(Dw.max(), -Dw.min()))
     J = max(norm2, norminf / lam)
@@ -371,6 +395,8 @@ def masked_rpca(
     if fallbacks:
         message += f"; {fallbacks} thin-SVD fallback step(s)"
     del Dw, Y
+    if exponent:
+        A, E = np.ldexp(A, exponent, out=A), np.ldexp(E, exponent, out=E)
     if transposed:
         A, E = A.T, E.T
     return RPCAResult(

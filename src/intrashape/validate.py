@@ -234,10 +234,18 @@ def check_positive(value: Any, name: str, *, allow_zero: bool = False) -> float:
 
     Raises
     ------
+    TypeError
+        ``"<name> must be a real number, got '1' (str)"``: strings, bools and other
+        non-numbers are refused rather than converted.
     ValueError
         ``"<name> must be a positive finite number, got ..."`` (``non-negative`` with
         ``allow_zero``).
     """
+    numeric = isinstance(value, (int, float, np.integer, np.floating)) or (
+        isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
+    )
+    if isinstance(value, (bool, np.bool_)) or not numeric:
+        raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
     try:
         number = float(value)
     except (TypeError, ValueError):

@@ -20,6 +20,7 @@ __all__ = [
     "densify_surface",
     "mesh_area",
     "mesh_graph",
+    "nonmanifold_edges",
     "remesh_uniform",
     "rim_vertices",
 ]
@@ -274,6 +275,99 @@ def decimate_quadric(points: np.ndarray, faces: np.ndarray, max_points: int) -> 
     return _pymeshlab_surface(ms.current_mesh())
 
 
+def nonmanifold_edges(faces: np.ndarray) -> int:
+    """Number of edges shared by more than two triangles (vertex clustering leaves them).
+
+    Parameters
+    ----------
+    faces : (n_faces, 3) int array
+
+    Returns
+    -------
+    int
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    if not len(faces):
+        return 0
+    n = int(faces.max()) + 1
+    edge = np.concatenate(
+        [
+            np.minimum(faces[:, i], faces[:, j]) * n + np.maximum(faces[:, i], faces[:, j])
+            for i, j in ((0, 1), (1, 2), (2, 0))
+        ]
+    )
+    _, count = np.unique(edge, return_counts=True)
+    return int((count > 2).sum())
+
+
+def _meshset(points, faces):
+    # A fresh MeshSet for every filter: pymeshlab filters after deletions on a non-compact
+    # mesh raise MissingCompactnessException; rebuilding from the matrices compacts it.
+    import pymeshlab
+
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+    return ms
+
+
+def _matrices(ms):
+    mesh = ms.current_mesh()
+    return mesh.vertex_matrix().astype(float), mesh.face_matrix().astype(np.int64)
+
+
+def _repair(points, faces):
+    """Drop duplicate triangles and faces on edges of more than two, split pinched vertices."""
+    ms = _meshset(points, faces)
+    ms.meshing_remove_duplicate_faces()
+    ms.meshing_repair_non_manifold_edges(method=0)
+    ms.meshing_repair_non_manifold_vertices()
+    ms.meshing_remove_unreferenced_vertices()
+    return _matrices(ms)
+
+
+def _manifold_input(points, faces, n_points):
+    """A manifold stand-in for a vertex-clustered (non-manifold) mesh; clean meshes unchanged.
+
+    Quadric decimation with topology preservation and isotropic remeshing stall on edges of
+    more than two triangles (the count stays 3-15 times the target, or pymeshlab raises
+    MissingCompactnessException), so such a mesh is repaired, decimated towards the target
+    without topology preservation and repaired again.
+    """
+    if not nonmanifold_edges(faces):
+        return points, faces
+    points, faces = _repair(points, faces)
+    if len(faces) > 2 * n_points:
+        ms = _meshset(points, faces)
+        ms.meshing_decimation_quadric_edge_collapse(
+            targetfacenum=2 * n_points, preserveboundary=False, preservetopology=False
+        )
+        points, faces = _repair(*_matrices(ms))
+    return points, faces
+
+
+def _decimate_to(points, faces, n_points):
+    """Quadric decimation (then repair) of a mesh with too many vertices to about ``n_points``."""
+    best = (points, faces)
+    target = 2 * n_points
+    for _ in range(3):
+        ms = _meshset(points, faces)
+        ms.meshing_decimation_quadric_edge_collapse(
+            targetfacenum=int(target), preserveboundary=False, preservetopology=False
+        )
+        v, f = _repair(*_matrices(ms))
+        if abs(len(v) - n_points) < abs(len(best[0]) - n_points):
+            best = (v, f)
+        if abs(len(v) - n_points) <= REMESH_TOLERANCE * n_points:
+            break
+        target *= n_points / len(v)
+    return best
+
+
+#: Relative difference between the asked and the obtained number of template points beyond
+#: which :func:`remesh_uniform` corrects the count (and, failing that, raises).
+REMESH_TOLERANCE = 0.05
+
+
 def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surface:
     r"""Isotropic remeshing of a triangle mesh to about ``n_points`` evenly spread vertices.
 
@@ -283,6 +377,12 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     :math:`\ell = \sqrt{2 A / (\sqrt 3 n)}`, corrected twice by the count of the previous
     pass; the pass nearest the target wins. The result has ``n_points`` vertices to within a
     few percent (boundaries make the count inexact); every vertex lies on the input surface.
+
+    A non-manifold input (edges of more than two triangles, as vertex clustering of a large
+    scan leaves them) is first repaired and decimated without topology preservation. Should
+    the remeshed count still differ from ``n_points`` by more than ``REMESH_TOLERANCE`` (5 %),
+    e.g. on a very noisy surface where isotropic remeshing keeps splitting, the result is
+    decimated by quadric edge collapse to the target.
 
     Parameters
     ----------
@@ -294,6 +394,11 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     -------
     Surface
 
+    Raises
+    ------
+    ValueError
+        If the count cannot be brought within 10 % of ``n_points`` (the message gives both).
+
     References
     ----------
     .. [1] M. Botsch and L. Kobbelt, "A remeshing approach to multiresolution modeling",
@@ -301,22 +406,32 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     """
     import pymeshlab
 
+    points, faces = _manifold_input(points, faces, n_points)
     edge = np.sqrt(2.0 * mesh_area(points, faces) / (np.sqrt(3.0) * n_points))
     best = None
     for _ in range(3):
-        ms = pymeshlab.MeshSet()
-        ms.add_mesh(pymeshlab.Mesh(vertex_matrix=points, face_matrix=faces))
+        ms = _meshset(points, faces)
         if len(faces) > 2 * n_points:
             # Isotropic remeshing keeps boundary vertices at their input spacing; a quadric
             # decimation towards the target first coarsens the boundary too.
             ms.meshing_decimation_quadric_edge_collapse(
                 targetfacenum=2 * n_points, preserveboundary=False, preservetopology=True
             )
+            ms = _meshset(*_matrices(ms))
         ms.meshing_isotropic_explicit_remeshing(iterations=6, targetlen=pymeshlab.PureValue(edge))
         ms.meshing_remove_unreferenced_vertices()
         mesh = ms.current_mesh()
         count = mesh.vertex_number()
-        if best is None or abs(count - n_points) < abs(best.vertex_number() - n_points):
-            best = mesh
+        if best is None or abs(count - n_points) < abs(len(best[0]) - n_points):
+            best = _matrices(ms)
         edge *= np.sqrt(count / n_points)
-    return _pymeshlab_surface(best)
+    v, f = best
+    if len(v) > (1 + REMESH_TOLERANCE) * n_points:
+        v, f = _decimate_to(v, f, n_points)
+    if abs(len(v) - n_points) > 2 * REMESH_TOLERANCE * n_points:
+        raise ValueError(
+            f"remeshing gave {len(v)} vertices for the {n_points} asked (input: {len(points)} "
+            f"vertices after repair); "
+            f"clean the mesh (e.g. in MeshLab) or choose another resolution"
+        )
+    return Surface(v, f)
