@@ -25,8 +25,10 @@ if Path(intrashape.__file__).resolve().parent != LIBRARY:
         f"{workflow.basedir}"
     )
 
+from intrashape.configcheck import check_config, check_settings  # noqa: E402
 from intrashape.sheet import SampleSheet  # noqa: E402
 
+check_config(config, Path(workflow.basedir) / "schemas" / "config.schema.yaml")
 validate(config, schema="../schemas/config.schema.yaml")
 
 
@@ -45,6 +47,7 @@ SHEET = SampleSheet.from_tsv(
     template=config["template"],
     damage_mode=config["damage"]["mode"],
 )
+check_settings(config, SHEET)
 SAMPLES = SHEET.ids
 TEMPLATE = SHEET.template
 DIM = SHEET.dim
@@ -149,7 +152,10 @@ def cluster_ids():
 
 def cluster_of(wildcards):
     table = pd.read_csv(
-        checkpoints.cluster.get().output.clusters, sep="\t", dtype={"sample": str}
+        checkpoints.cluster.get().output.clusters,
+        sep="\t",
+        dtype={"sample": str},
+        keep_default_na=False,
     )
     cluster = int(table.loc[table["sample"] == wildcards.sample, "cluster"].iloc[0])
     return f"results/refine/cluster_{cluster}.npz"

@@ -246,8 +246,10 @@ properties:
         default: null
       min_cluster_size:
         type: integer
-        minimum: 2
-        description: A smaller cluster is enlarged bottom-up through the dendrogram for its refinement.
+        minimum: 4
+        description: >-
+          A smaller cluster is enlarged bottom-up through the dendrogram for its refinement; at
+          least 4, the smallest group masked RPCA restores.
         default: 4
   damage:
     type: object

@@ -10,6 +10,7 @@ from intrashape.artifacts import (
     TemplateRecord,
 )
 from intrashape.io import write_shape
+from intrashape.io.writers import ORIGIN_KEY
 from intrashape.logs import rule_logger
 from intrashape.stages.export import export, image_size
 
@@ -30,10 +31,12 @@ record = export(
 )
 faces = TemplateRecord.load(inp.template).high_faces
 for path in snakemake.output.shapes:
-    size = (
-        None
+    size, origin = (
+        (None, (0.0, 0.0))
         if path.endswith((".ply", ".csv"))
         else image_size(normalized, inp.original, record.points)
     )
-    write_shape(path, record.points, faces, size)
+    if origin != (0.0, 0.0):
+        log.info("%s: pixel (0, 0) is the point %s (PNG text %s)", path, origin, ORIGIN_KEY)
+    write_shape(path, record.points, faces, size, origin)
 record.save(snakemake.output.arrays)

@@ -11,5 +11,7 @@ if TYPE_CHECKING:
     from snakemake.script import snakemake
 
 rule_logger(snakemake.log[0], "figure_summary")
-table = pd.read_csv(snakemake.input.summary, sep="\t", dtype={"sample": str})
+table = pd.read_csv(
+    snakemake.input.summary, sep="\t", dtype={"sample": str}, keep_default_na=False, na_values=[""]
+)
 summary_figure(table, snakemake.output[0])

@@ -3,7 +3,7 @@
 from typing import TYPE_CHECKING
 
 from intrashape.artifacts import NormalizedShape
-from intrashape.logs import rule_logger
+from intrashape.logs import rule_logger, stage_errors
 from intrashape.stages.template import template
 
 if TYPE_CHECKING:
@@ -11,13 +11,14 @@ if TYPE_CHECKING:
 
 params = snakemake.params
 log = rule_logger(snakemake.log[0], "template")
-record = template(
-    NormalizedShape.load(snakemake.input.template),
-    sample=params.sample,
-    low=params.low,
-    high=params.high,
-    roi=params.roi,
-    seed=params.seed,
-    log=log,
-)
+with stage_errors(log, f"template {params.sample!r} ({snakemake.input.template})"):
+    record = template(
+        NormalizedShape.load(snakemake.input.template),
+        sample=params.sample,
+        low=params.low,
+        high=params.high,
+        roi=params.roi,
+        seed=params.seed,
+        log=log,
+    )
 record.save(snakemake.output[0])

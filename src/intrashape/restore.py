@@ -87,7 +87,7 @@ def restore_group(
     flagged = np.zeros(n, dtype=bool) if flagged is None else np.asarray(flagged, dtype=bool)
     good = ~flagged
     if good.sum() < MIN_GROUP:
-        names = list(sample_ids) if sample_ids is not None else list(range(n))
+        names = [str(s) for s in sample_ids] if sample_ids is not None else list(range(n))
         bad = [names[k] for k in np.flatnonzero(flagged)]
         raise ValueError(
             f"only {int(good.sum())} usable sample(s) in a group of {n} (flagged: {bad}); "

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from intrashape.io import count_points, has_faces
+from intrashape.sheetcheck import mixed_dimensions, read_sheet_table
 from intrashape.template import choose_template
 
 #: Extensions by dimension, and the format a damaged copy is written in.
@@ -96,15 +97,7 @@ class SampleSheet:
         path = Path(path)
         if not path.is_file():
             raise SheetError(f"sample sheet {path}: file not found")
-        try:
-            table = pd.read_csv(
-                path,
-                sep="\t",
-                dtype={"sample": str, "path": str, "group": str, "label": str, "landmarks": str},
-                comment="#",
-            )
-        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as err:
-            raise SheetError(f"sample sheet {path}: unreadable TSV ({err})") from None
+        table = read_sheet_table(path)
         unknown = [c for c in table.columns if c not in COLUMNS]
         if unknown:
             raise SheetError(
@@ -155,10 +148,7 @@ class SampleSheet:
                 )
             absolute.append(str(full))
         if len(dims) > 1:
-            raise SheetError(
-                f"sample sheet {path}: mixes 2D and 3D shapes; one sheet is one "
-                f"group of one dimension"
-            )
+            raise SheetError(mixed_dimensions(path, table["sample"], absolute))
         table = table.assign(path=absolute)
         if "landmarks" in table.columns:
             marks = []

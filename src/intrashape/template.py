@@ -135,4 +135,9 @@ def sample_template(
         raise ValueError("the region of interest keeps fewer than 4 template points")
     if faces is not None and len(faces):
         return remesh_uniform(points, faces, n_points)
+    if len(points) < n_points:  # farthest points would silently stop at len(points)
+        raise ValueError(
+            f"the point-cloud template has {len(points)} points (after reduction and ROI), "
+            f"fewer than the {n_points} asked; lower the resolution or choose a denser template"
+        )
     return Surface(points[farthest_point_sample(points, n_points, seed)], None)

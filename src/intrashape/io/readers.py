@@ -199,9 +199,29 @@ def _outer_contour(component: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(xy)
 
 
+def _check_area(component: np.ndarray, src: str) -> None:
+    """Refuse a component without interior: a line, not a silhouette.
+
+    The outline of a one-pixel-wide line runs along it and back; restored, it becomes a
+    self-overlapping "butterfly". A silhouette needs at least one pixel whose four neighbours
+    are all foreground (thin parts such as antennae are fine next to a body).
+    """
+    from scipy import ndimage
+
+    filled = ndimage.binary_fill_holes(component)
+    if not ndimage.binary_erosion(filled, border_value=0).any():
+        raise _fail(
+            src,
+            f"degenerate silhouette: its largest foreground component ({int(filled.sum())} "
+            f"pixels) is a line one or two pixels wide with no interior pixel; a silhouette "
+            f"needs an area (check the image's threshold, or give the outline as a contour CSV)",
+        )
+
+
 def _read_silhouette(p: Path, src: str) -> Shape:
     mask = _image_mask(p, src)
     component = _largest_component(mask, src)
+    _check_area(component, src)
     return Shape(_outer_contour(component), None, "silhouette", src, image_shape=mask.shape)
 
 

@@ -17,7 +17,17 @@ import numpy as np
 
 from intrashape.io.shape import IMAGE_EXTENSIONS, _fail, shape_faces, shape_points
 
-__all__ = ["atomic_open", "write_contour_csv", "write_mesh", "write_shape", "write_silhouette"]
+__all__ = [
+    "atomic_open",
+    "raster_frame",
+    "write_contour_csv",
+    "write_mesh",
+    "write_shape",
+    "write_silhouette",
+]
+
+#: PNG text key recording which point pixel (0, 0)'s centre is (see :func:`write_silhouette`).
+ORIGIN_KEY = "intrashape:origin"
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -124,7 +134,33 @@ def write_contour_csv(path: str | os.PathLike, points) -> None:
         f.write(("\n".join(lines) + "\n").encode("ascii"))
 
 
-def write_silhouette(path: str | os.PathLike, contour, image_shape) -> None:
+def raster_frame(points, *, margin: int = 1) -> tuple[tuple[int, int], tuple[float, float]]:
+    """Image size and origin that hold a 2D contour with ``margin`` pixels around it.
+
+    Parameters
+    ----------
+    points : (n_points, 2) float array
+        x = column, y = row.
+    margin : int
+
+    Returns
+    -------
+    image_shape : (height, width)
+    origin : (x0, y0)
+        The point at the centre of pixel (0, 0): ``(0, 0)`` when no coordinate is negative
+        (pixels are then the points' own coordinates, as for an input image), else shifted
+        so that the negative coordinates are drawn too.
+    """
+    pts = shape_points("contour", points, 2)
+    lowest = np.floor(pts.min(axis=0)) - margin
+    origin = np.where(pts.min(axis=0) < 0, lowest, 0.0)
+    width, height = (int(v) for v in np.ceil(pts.max(axis=0) - origin) + 1 + margin)
+    return (height, width), (float(origin[0]), float(origin[1]))
+
+
+def write_silhouette(
+    path: str | os.PathLike, contour, image_shape, origin: tuple[float, float] = (0.0, 0.0)
+) -> None:
     """Rasterise a closed contour as a binary silhouette image.
 
     Parameters
@@ -137,6 +173,9 @@ def write_silhouette(path: str | os.PathLike, contour, image_shape) -> None:
         Closed polygon, x = column, y = row (the convention of :func:`read_shape`).
     image_shape : tuple of int
         ``(height, width)`` of the image.
+    origin : (x0, y0)
+        The point drawn at the centre of pixel (0, 0) (:func:`raster_frame`); a PNG records
+        a non-zero origin as the text chunk ``intrashape:origin`` ("x0 y0").
 
     Raises
     ------
@@ -170,17 +209,26 @@ def write_silhouette(path: str | os.PathLike, contour, image_shape) -> None:
         ok = False
     if not ok:
         raise _fail(src, f"image_shape must be (height, width) positive ints, got {image_shape!r}")
+    x0, y0 = (float(v) for v in origin)
     img = np.zeros((height, width), dtype=np.uint8)
-    rr, cc = polygon(pts[:, 1], pts[:, 0], shape=(height, width))
+    rr, cc = polygon(pts[:, 1] - y0, pts[:, 0] - x0, shape=(height, width))
     if rr.size == 0:
         raise _fail(src, "contour covers no pixel centre inside the image; nothing to draw")
     img[rr, cc] = 255
     fmt = {".png": "PNG", ".gif": "GIF", ".bmp": "BMP", ".tif": "TIFF", ".tiff": "TIFF"}[ext]
+    extra = {}
+    if fmt == "PNG" and (x0, y0) != (0.0, 0.0):
+        from PIL.PngImagePlugin import PngInfo
+
+        extra["pnginfo"] = PngInfo()
+        extra["pnginfo"].add_text(ORIGIN_KEY, f"{x0!r} {y0!r}")
     with atomic_open(src) as f:
-        Image.fromarray(img, mode="L").save(f, format=fmt)
+        Image.fromarray(img, mode="L").save(f, format=fmt, **extra)
 
 
-def write_shape(path: str | os.PathLike, points, faces=None, image_shape=None) -> None:
+def write_shape(
+    path: str | os.PathLike, points, faces=None, image_shape=None, origin=(0.0, 0.0)
+) -> None:
     """Write a shape in the format its extension names (``.ply``, ``.csv`` or an image).
 
     Parameters
@@ -193,6 +241,8 @@ def write_shape(path: str | os.PathLike, points, faces=None, image_shape=None) -
         Triangles, for ``.ply`` only.
     image_shape : tuple of int or None
         ``(height, width)``, for images only.
+    origin : (x0, y0)
+        For images only, see :func:`write_silhouette`.
 
     Raises
     ------
@@ -205,4 +255,4 @@ def write_shape(path: str | os.PathLike, points, faces=None, image_shape=None) -
     elif suffix == ".csv":
         write_contour_csv(path, points)
     else:
-        write_silhouette(path, points, image_shape)
+        write_silhouette(path, points, image_shape, origin)

@@ -7,6 +7,7 @@ import logging
 import numpy as np
 
 from intrashape.artifacts import MatchRecord, MatrixRecord
+from intrashape.configcheck import MIN_GROUP
 from intrashape.matrix import stack
 
 __all__ = ["assemble"]
@@ -38,6 +39,11 @@ def assemble(
     Returns
     -------
     MatrixRecord
+
+    Raises
+    ------
+    ValueError
+        If fewer than 4 samples are left unflagged (naming the flagged ones and the key).
     """
     matrix = stack([m.points(res) for m in matches], [m.observed(res) for m in matches], sample_ids)
     missing = np.array([1.0 - m.observed(res).mean() for m in matches])
@@ -50,6 +56,18 @@ def assemble(
             sid,
             100 * frac,
             max_missing_fraction,
+        )
+    if (~flagged).sum() < MIN_GROUP:
+        bad = ", ".join(
+            f"{sid} ({100 * frac:.0f}% missing)"
+            for sid, frac in zip(matrix.sample_ids[flagged].tolist(), missing[flagged], strict=True)
+        )
+        raise ValueError(
+            f"{res} resolution: only {int((~flagged).sum())} of {len(flagged)} samples are "
+            f"usable; flagged for more than restore.max_missing_fraction = "
+            f"{max_missing_fraction:g} of the template missing: {bad}. The group's restoration "
+            f"needs at least {MIN_GROUP}: check those samples' alignment and match logs, add "
+            f"samples, or raise restore.max_missing_fraction"
         )
     log.info(
         "D is %d x %d, %.2f%% of entries missing",

@@ -14,6 +14,7 @@ from intrashape.artifacts import (
     RestoredRecord,
 )
 from intrashape.io import read_shape
+from intrashape.io.writers import raster_frame
 from intrashape.restore import sample_restoration
 
 __all__ = ["export", "image_size"]
@@ -71,15 +72,16 @@ def export(
     )
 
 
-def image_size(normalized: NormalizedShape, original, points: np.ndarray) -> tuple[int, int]:
-    """``(height, width)`` of a restored silhouette: the input's, else the original's.
+def image_size(normalized: NormalizedShape, original, points: np.ndarray):
+    """``(height, width)`` and origin of a restored silhouette: the input's, else the original's.
 
     A damaged copy may be a contour file without an image size: then the original image's
-    size is used, and for a contour original the size that holds the points.
+    size is used, and for a contour original the frame that holds the points, negative
+    coordinates included (:func:`intrashape.io.writers.raster_frame`).
     """
     if normalized.image_shape is not None:
-        return tuple(int(v) for v in normalized.image_shape)
+        return tuple(int(v) for v in normalized.image_shape), (0.0, 0.0)
     size = read_shape(original).image_shape
     if size is None:
-        size = tuple(int(np.ceil(v)) + 2 for v in points.max(axis=0)[::-1])
-    return size
+        return raster_frame(points)
+    return size, (0.0, 0.0)
