@@ -16,7 +16,7 @@ from intrashape import restore
 from intrashape.artifacts import MatchRecord, NormalizedShape
 from intrashape.configcheck import MIN_GROUP, ConfigError, check_config, check_settings
 from intrashape.geometry.meshes import cluster_vertices, nonmanifold_edges, remesh_uniform
-from intrashape.io import ShapeError, read_shape, write_contour_csv, write_shape
+from intrashape.io import ShapeError, read_shape, write_contour_csv, write_mesh, write_shape
 from intrashape.io.writers import ORIGIN_KEY
 from intrashape.rpca import masked_rpca
 from intrashape.sheet import SampleSheet, SheetError
@@ -25,6 +25,7 @@ from intrashape.stages.export import image_size
 from intrashape.template import sample_template
 
 SCHEMA = ROOT / "schemas" / "config.schema.yaml"
+SHEET_SCHEMA = ROOT / "schemas" / "samples.schema.yaml"
 ENV = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
 
 
@@ -345,3 +346,109 @@ def test_one_pixel_wide_line_silhouette_is_degenerate(tmp_path):
     img[25:40, 20:40] = 255  # a body on the line: fine
     Image.fromarray(img).save(tmp_path / "body.png")
     assert read_shape(tmp_path / "body.png").kind == "silhouette"
+
+
+# ---------------------------------------------------------------- fuzzing the readers and the sheet
+
+FUZZ_SECONDS = 4.0  # budget of each fuzz test (seeded: the same cases every run)
+
+
+def seed_files(folder):
+    """One small valid file per format, written by the real writers or by hand."""
+    from PIL import Image
+
+    tetra = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
+    tris = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    write_mesh(folder / "m.ply", tetra, tris)
+    (folder / "m.obj").write_text(
+        "".join(f"v {x} {y} {z}\n" for x, y, z in tetra) + "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
+    (folder / "m.off").write_text(
+        "OFF\n4 4 0\n"
+        + "".join(f"{x} {y} {z}\n" for x, y, z in tetra)
+        + "".join(f"3 {a} {b} {c}\n" for a, b, c in tris)
+    )
+    import trimesh
+
+    trimesh.Trimesh(tetra, tris, process=False).export(folder / "m.stl")
+    np.savetxt(folder / "c.xyz", np.random.default_rng(0).normal(size=(12, 3)))
+    write_square(folder / "c.csv")
+    img = np.zeros((24, 24), np.uint8)
+    img[5:18, 6:20] = 255
+    Image.fromarray(img).save(folder / "s.png")
+    Image.fromarray(img).save(folder / "s.gif")
+    return sorted(folder.iterdir())
+
+
+def mutate(data: bytes, rng) -> bytes:
+    kind = rng.integers(5)
+    if kind == 0 or not data:  # random bytes
+        return rng.bytes(int(rng.integers(1, 200)))
+    if kind == 1:  # truncation
+        return data[: int(rng.integers(1, len(data)))]
+    if kind == 2:  # flipped bytes
+        out = bytearray(data)
+        for i in rng.integers(0, len(out), size=int(rng.integers(1, 8))):
+            out[i] = int(rng.integers(256))
+        return bytes(out)
+    if kind == 3:  # a number replaced by an extreme or odd value
+        text = data.decode("latin-1")
+        odd = ["1e308", "-1e308", "nan", "inf", "-0", "1e-320", "9" * 40, "", "x", "0x10"]
+        digits = [i for i, ch in enumerate(text) if ch.isdigit()]
+        if digits:
+            i = digits[int(rng.integers(len(digits)))]
+            text = text[:i] + odd[int(rng.integers(len(odd)))] + text[i + 1 :]
+        return text.encode("latin-1")
+    return data + rng.bytes(int(rng.integers(1, 50)))  # trailing garbage
+
+
+def test_fuzzed_shape_files_give_a_shape_or_a_shape_error(tmp_path):
+    import time
+
+    seeds = seed_files(tmp_path)
+    rng = np.random.default_rng(13)
+    start, cases = time.perf_counter(), 0
+    while time.perf_counter() - start < FUZZ_SECONDS:
+        original = seeds[cases % len(seeds)]
+        bad = tmp_path / f"fuzz{cases}{original.suffix}"
+        bad.write_bytes(mutate(original.read_bytes(), rng))
+        try:
+            shape = read_shape(bad)
+        except ShapeError as err:
+            assert str(err).startswith(str(bad)), err
+        else:
+            assert np.isfinite(shape.points).all() and shape.dim in (2, 3)
+        bad.unlink()
+        cases += 1
+    assert cases >= 2 * len(seeds)
+
+
+ODD = ["NA", "nan", "null", "None", "#x", "a b", "ä", 'a"b', "'", "-", ".", "1e5", "0", "", " x"]
+
+
+def test_fuzzed_sheets_keep_valid_ids_or_raise_a_sheet_error(tmp_path):
+    import re
+    import time
+
+    write_square(tmp_path / "c.csv")
+    (tmp_path / "odd #dir").mkdir()
+    write_square(tmp_path / "odd #dir" / "c d#.csv")
+    paths = ["c.csv", "odd #dir/c d#.csv", str(tmp_path / "c.csv"), "missing.csv", "c.CSV"]
+    rng = np.random.default_rng(13)
+    start, cases = time.perf_counter(), 0
+    while time.perf_counter() - start < FUZZ_SECONDS / 2:
+        n = int(rng.integers(3, 7))
+        ids = [
+            ODD[int(rng.integers(len(ODD)))] if rng.random() < 0.5 else f"s{k}" for k in range(n)
+        ]
+        rows = [(sid, paths[int(rng.integers(len(paths)))]) for sid in ids]
+        sheet_path = write_sheet(tmp_path, rows)
+        try:
+            sheet = SampleSheet.from_tsv(sheet_path, schema=SHEET_SCHEMA, template=ids[0])
+        except SheetError as err:
+            assert str(err).startswith("sample sheet") or str(err).startswith("config"), err
+            assert "np.str_" not in str(err) and "None: 'sample'" not in str(err)
+        else:
+            assert sheet.ids == ids and all(re.fullmatch(r"[A-Za-z0-9_.-]+", s) for s in ids)
+        cases += 1
+    assert cases > 20

@@ -13,7 +13,12 @@ import numpy as np
 import pandas as pd
 
 from intrashape.io import count_points, has_faces
-from intrashape.sheetcheck import mixed_dimensions, read_sheet_table
+from intrashape.sheetcheck import (
+    check_required_fields,
+    mixed_dimensions,
+    read_sheet_table,
+    row_problem,
+)
 from intrashape.template import choose_template
 
 #: Extensions by dimension, and the format a damaged copy is written in.
@@ -106,6 +111,7 @@ class SampleSheet:
         for required in ("sample", "path"):
             if required not in table.columns:
                 raise SheetError(f"sample sheet {path}: missing column {required!r}")
+        check_required_fields(path, table)
         if schema is not None:
             import jsonschema
             import yaml
@@ -117,9 +123,7 @@ class SampleSheet:
                 try:
                     jsonschema.validate(clean, row_schema)
                 except jsonschema.ValidationError as err:
-                    raise SheetError(
-                        f"sample sheet {path}: sample {clean.get('sample')!r}: {err.message}"
-                    ) from None
+                    raise SheetError(row_problem(path, clean, err.message)) from None
         duplicated = table["sample"][table["sample"].duplicated()].unique().tolist()
         if duplicated:
             raise SheetError(f"sample sheet {path}: duplicate sample id(s) {duplicated}")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["mixed_dimensions", "read_sheet_table"]
+__all__ = ["check_required_fields", "mixed_dimensions", "read_sheet_table", "row_problem"]
 
 _TEXT_COLUMNS = ("sample", "path", "group", "label", "landmarks")
 
@@ -82,3 +82,28 @@ def mixed_dimensions(path, samples: Iterable[str], files: Iterable[str]) -> str:
         f"sample sheet {path}: mixes 2D and 3D shapes (2D: {some(two)}; 3D: {some(three)}); "
         f"one sheet is one group of one dimension: put them in separate sheets"
     )
+
+
+def check_required_fields(path, table: pd.DataFrame) -> None:
+    """Raise naming the row when a row has no ``sample`` id or no ``path``."""
+    from intrashape.sheet import SheetError
+
+    for column in ("sample", "path"):
+        empty = table[column].isna().to_numpy().nonzero()[0]
+        if empty.size:
+            k = int(empty[0])
+            near = table["sample"].iloc[k] if column == "path" else None
+            which = f"sample {near!r}" if isinstance(near, str) else f"data row {k + 1}"
+            raise SheetError(
+                f"sample sheet {path}: {which} has an empty `{column}` field; every row needs "
+                f"a sample id and a path, separated by a tab"
+            )
+
+
+def row_problem(path, record: dict, message: str) -> str:
+    """The message of a row the sheet's schema refuses, with what to do for an id."""
+    sample = record.get("sample")
+    hint = ""
+    if "does not match" in message and isinstance(sample, str) and message.startswith(repr(sample)):
+        hint = "; an id may hold only letters A-Z a-z, digits, '_', '.' and '-'"
+    return f"sample sheet {path}: sample {sample!r}: {message}{hint}"
