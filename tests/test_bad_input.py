@@ -220,6 +220,13 @@ def test_group_of_four_with_one_flagged_sample_stops_at_assemble_naming_it():
     assert MIN_GROUP == restore.MIN_GROUP
 
 
+def test_sample_with_nothing_matched_stops_at_assemble_naming_it():
+    rng = np.random.default_rng(0)
+    matches = [match_record(30, m, rng) for m in (0.0, 0.1, 1.0, 0.0, 0.0)]
+    with pytest.raises(ValueError, match=r"sample\(s\) c: no template point found a partner"):
+        assemble(matches, list("abcde"), res="low", max_missing_fraction=1.0)
+
+
 def test_restore_group_message_has_no_numpy_reprs():
     D = np.random.default_rng(0).normal(size=(12, 4))
     with pytest.raises(ValueError) as err:

@@ -333,8 +333,9 @@ def test_bad_file_fails_naming_sample_and_file(tmp_path, writer, suffix, templat
 @pytest.mark.parametrize(
     "config, problem",
     [
-        ("resolutoin: {low: 10}\n", "resolutoin"),
+        ("resolutoin: {low: 10}\n", "unknown key 'resolutoin'; did you mean 'resolution'?"),
         ("match: {method: magic}\n", "magic"),
+        ("cluster: {n_clusters: 5}\n", "cluster.n_clusters: 5 clusters asked of 4 samples"),
     ],
 )
 def test_config_typo_is_rejected_before_any_job(tmp_path, config, problem):

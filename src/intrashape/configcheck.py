@@ -140,8 +140,11 @@ def _check_cloud_resolution(config, sheet) -> None:
         if sample in sheet.damaged:
             continue
         path = sheet.original_path(sample)
-        if not has_faces(path):
-            counts[sample] = (path, count_points(path))
+        try:
+            if not has_faces(path):
+                counts[sample] = (path, count_points(path))
+        except ValueError:  # a bad file: `normalize` reports it, naming sample and file
+            continue
     if not counts:
         return
     if high > sample_max:

@@ -43,11 +43,19 @@ def assemble(
     Raises
     ------
     ValueError
-        If fewer than 4 samples are left unflagged (naming the flagged ones and the key).
+        If a sample has no observed point at all, or fewer than 4 samples are left unflagged
+        (naming the samples and the key to change).
     """
     matrix = stack([m.points(res) for m in matches], [m.observed(res) for m in matches], sample_ids)
     missing = np.array([1.0 - m.observed(res).mean() for m in matches])
     flagged = missing > max_missing_fraction
+    empty = [sid for sid, frac in zip(sample_ids, missing, strict=True) if frac == 1.0]
+    if empty:
+        raise ValueError(
+            f"sample(s) {', '.join(map(str, empty))}: no template point found a partner at "
+            f"{res} resolution (100% missing), so nothing of them can be restored; check their "
+            f"alignment (results/logs/align) and match.max_distance, or remove them from the sheet"
+        )
     for sid, frac in zip(matrix.sample_ids[flagged], missing[flagged], strict=True):
         log.warning(
             "sample %s: %.0f%% of the template is missing (more than max_missing_fraction "
