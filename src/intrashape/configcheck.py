@@ -134,7 +134,8 @@ def _check_cloud_resolution(config, sheet) -> None:
     from intrashape.io import count_points, has_faces
 
     high, sample_max = config["resolution"]["high"], config["resolution"]["sample_max"]
-    candidates = [sheet.template] if config.get("template", "auto") != "auto" else sheet.ids
+    chosen = config.get("template", "auto")
+    candidates = sheet.ids if chosen == "auto" else [chosen]
     counts = {}
     for sample in candidates:
         if sample in sheet.damaged:
