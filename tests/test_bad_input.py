@@ -198,6 +198,7 @@ def match_record(n_points, missing, rng):
     return MatchRecord(
         deform_converged=True,
         deform_message="",
+        to_template=np.eye(3),
         low_points=pts,
         low_observed=observed,
         low_distance=dist,

@@ -102,12 +102,14 @@ def check_settings(config: Mapping, sheet) -> None:
     Raises
     ------
     ConfigError
-        When ``resolution.low > resolution.high``; when ``cluster.n_clusters`` exceeds the
-        number of samples; when the group is of point clouds and ``resolution.high`` exceeds
-        ``resolution.sample_max`` or the points of a sample that may be the template.
+        When ``resolution.low > resolution.high`` (both numbers); when ``cluster.n_clusters``
+        exceeds the number of samples; when the group is of point clouds and a numeric
+        ``resolution.high`` exceeds ``resolution.sample_max`` or the points of a sample that
+        may be the template.
     """
     res, clus = config["resolution"], config["cluster"]
-    if res["low"] > res["high"]:
+    numbers = all(isinstance(res[k], int) for k in ("low", "high"))  # not `auto`
+    if numbers and res["low"] > res["high"]:
         raise ConfigError(
             f"config key resolution.low: {res['low']} is above resolution.high "
             f"({res['high']}); the rough restoration uses the coarser template: swap them"
@@ -134,6 +136,8 @@ def _check_cloud_resolution(config, sheet) -> None:
     from intrashape.io import count_points, has_faces
 
     high, sample_max = config["resolution"]["high"], config["resolution"]["sample_max"]
+    if not isinstance(high, int):  # `auto` is at most the template's own number of points
+        return
     chosen = config.get("template", "auto")
     candidates = sheet.ids if chosen == "auto" else [chosen]
     counts = {}
