@@ -13,6 +13,12 @@ import numpy as np
 import pandas as pd
 
 from intrashape.io import has_faces
+from intrashape.sheetcheck import (
+    check_required_fields,
+    mixed_dimensions,
+    read_sheet_table,
+    row_problem,
+)
 
 #: Extensions by dimension, and the format a damaged copy is written in.
 EXTENSIONS_2D = {
@@ -96,15 +102,7 @@ class SampleSheet:
         path = Path(path)
         if not path.is_file():
             raise SheetError(f"sample sheet {path}: file not found")
-        try:
-            table = pd.read_csv(
-                path,
-                sep="\t",
-                dtype={"sample": str, "path": str, "group": str, "label": str, "landmarks": str},
-                comment="#",
-            )
-        except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as err:
-            raise SheetError(f"sample sheet {path}: unreadable TSV ({err})") from None
+        table = read_sheet_table(path)
         unknown = [c for c in table.columns if c not in COLUMNS]
         if unknown:
             raise SheetError(
@@ -113,6 +111,7 @@ class SampleSheet:
         for required in ("sample", "path"):
             if required not in table.columns:
                 raise SheetError(f"sample sheet {path}: missing column {required!r}")
+        check_required_fields(path, table)
         if schema is not None:
             import jsonschema
             import yaml
@@ -124,9 +123,7 @@ class SampleSheet:
                 try:
                     jsonschema.validate(clean, row_schema)
                 except jsonschema.ValidationError as err:
-                    raise SheetError(
-                        f"sample sheet {path}: sample {clean.get('sample')!r}: {err.message}"
-                    ) from None
+                    raise SheetError(row_problem(path, clean, err.message)) from None
         duplicated = table["sample"][table["sample"].duplicated()].unique().tolist()
         if duplicated:
             raise SheetError(f"sample sheet {path}: duplicate sample id(s) {duplicated}")
@@ -155,10 +152,7 @@ class SampleSheet:
                 )
             absolute.append(str(full))
         if len(dims) > 1:
-            raise SheetError(
-                f"sample sheet {path}: mixes 2D and 3D shapes; one sheet is one "
-                f"group of one dimension"
-            )
+            raise SheetError(mixed_dimensions(path, table["sample"], absolute))
         table = table.assign(path=absolute)
         if "landmarks" in table.columns:
             marks = []
