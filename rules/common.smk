@@ -179,3 +179,64 @@ def all_targets(wildcards):
     if SHEET.damaged:
         targets.append("results/evaluation/restoration_error.tsv")
     return targets
+
+
+# Cluster resources (issue 12): what a job asks SLURM for grows with what it holds. Peaks
+# measured with /usr/bin/time -v and a process sampler on the demos and on a 478,998-vertex scan
+# (benchmarks/README.md, "Cluster resources"): the interpreter with the library is 100-330 MB;
+# reading and reducing a scan adds about 10x its file size; CPD holds a max_points x
+# sample_max kernel; masked RPCA peaks at 4.2 x D (benchmarks/RESULTS_rpca.md). Requests are
+# about 1.5x the measured peak, and double on a retry (`attempt`).
+BASE_MB = 350
+
+
+def _matrix_mb(res):
+    """Size of D (float64) at a resolution, in MB: dim x points rows, one column a sample."""
+    return 8 * DIM * config["resolution"][res] * len(SAMPLES) / 2**20
+
+
+def mem_inputs(wildcards, input, attempt):
+    """Rules that read a scan (damage, normalize, export, figures): 20 x its files."""
+    return int((BASE_MB + 20 * input.size_mb) * attempt)
+
+
+def runtime_inputs(wildcards, input, attempt):
+    return int((10 + input.size_mb) * attempt)
+
+
+def mem_align(wildcards, attempt):
+    """ICP on a scan reduced to resolution.sample_max points (KD-trees, the starts)."""
+    return int((BASE_MB + 0.015 * config["resolution"]["sample_max"]) * attempt)
+
+
+def mem_match(wildcards, attempt):
+    """CPD's max_points x sample_max kernel (float64) twice over, and the template."""
+    kernel = 8 * config["match"]["max_points"] * config["resolution"]["sample_max"]
+    return int(
+        (BASE_MB + 2 * kernel / 2**20 + 0.02 * config["resolution"]["high"]) * attempt
+    )
+
+
+def mem_template(wildcards, attempt):
+    """Remeshing the template at resolution.high (pymeshlab)."""
+    return int((BASE_MB + 0.05 * config["resolution"]["high"]) * attempt)
+
+
+def mem_matrix(wildcards, attempt):
+    """assemble: D and Omega at both resolutions while they are written."""
+    return int((BASE_MB + 3 * (_matrix_mb("low") + _matrix_mb("high"))) * attempt)
+
+
+def mem_rpca_low(wildcards, attempt):
+    """Masked RPCA of all samples at low resolution: 4.2 x D, 1.5x headroom."""
+    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("low")) * attempt)
+
+
+def mem_rpca_high(wildcards, attempt):
+    """Masked RPCA of a cluster at high resolution (all samples: an upper bound)."""
+    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("high")) * attempt)
+
+
+def runtime_rpca(wildcards, attempt):
+    """Minutes: 38 s measured for 30,000 x 1,000 (240 MB); 10 min plus 1 min per 10 MB of D."""
+    return int((10 + _matrix_mb("high") / 10) * attempt)

@@ -13,11 +13,13 @@ rule align:
         "results/logs/align/{sample}.log",
     benchmark:
         "results/benchmarks/align/{sample}.tsv"
+    group:
+        "correspond"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=mem_align,
         runtime=20,
     params:
         estimate_scale=config["align"]["estimate_scale"],
@@ -42,11 +44,13 @@ rule match:
         "results/logs/match/{sample}.log",
     benchmark:
         "results/benchmarks/match/{sample}.tsv"
+    group:
+        "correspond"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=4000,
+        mem_mb=mem_match,
         runtime=30,
     params:
         method=config["match"]["method"],

@@ -2,6 +2,11 @@
 # undamaged originals, and the per-sample summary table.
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    summary,
+
+
 rule export:
     input:
         refined=cluster_of,
@@ -16,12 +21,14 @@ rule export:
         arrays="results/restored/{sample}.npz",
     log:
         "results/logs/export/{sample}.log",
+    group:
+        "export"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=10,
+        mem_mb=mem_inputs,
+        runtime=runtime_inputs,
     params:
         merge=config["restore"]["merge"],
     script:
@@ -43,8 +50,8 @@ rule evaluate:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=4000,
-        runtime=10,
+        mem_mb=mem_inputs,
+        runtime=runtime_inputs,
     params:
         samples=SHEET.damaged,
     script:
@@ -66,7 +73,7 @@ rule summary:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=mem_matrix,
         runtime=10,
     params:
         samples=SAMPLES,

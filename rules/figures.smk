@@ -2,6 +2,13 @@
 # summary and confidence. Each figure is its own rule, so a plotting failure blocks no stage.
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    figure_dendrogram,
+    figure_cluster,
+    figure_summary,
+
+
 rule figure_dendrogram:
     input:
         clusters="results/cluster/clusters.npz",
@@ -43,7 +50,7 @@ rule figure_cluster:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=mem_inputs,
         runtime=10,
     script:
         "../scripts/figure_cluster.py"
@@ -85,11 +92,13 @@ rule figure_confidence:
         ),
     log:
         "results/logs/figures/confidence_{sample}.log",
+    group:
+        "export"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=10,
+        mem_mb=mem_inputs,
+        runtime=runtime_inputs,
     script:
         "../scripts/figure_confidence.py"

@@ -10,12 +10,14 @@ rule damage:
         truth="results/damaged/{sample}.{ext}.truth.npz",
     log:
         "results/logs/damage/{sample}.{ext}.log",
+    group:
+        "normalize"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=10,
+        mem_mb=mem_inputs,
+        runtime=runtime_inputs,
     params:
         fraction=config["damage"]["fraction"],
         mode=config["damage"]["mode"],
@@ -32,12 +34,14 @@ rule normalize:
         "results/normalized/{sample}.npz",
     log:
         "results/logs/normalize/{sample}.log",
+    group:
+        "normalize"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=10,
+        mem_mb=mem_inputs,
+        runtime=runtime_inputs,
     params:
         scale=sample_scale,
         max_points=config["resolution"]["sample_max"],
@@ -57,7 +61,7 @@ rule template:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=4000,
+        mem_mb=mem_template,
         runtime=20,
     params:
         sample=TEMPLATE,

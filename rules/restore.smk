@@ -4,6 +4,12 @@
 # own rule files after export.)
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    assemble,
+    cluster,
+
+
 rule assemble:
     input:
         matched=collect("results/matched/{sample}.npz", sample=SAMPLES),
@@ -16,7 +22,7 @@ rule assemble:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=4000,
+        mem_mb=mem_matrix,
         runtime=10,
     params:
         samples=SAMPLES,
@@ -39,8 +45,8 @@ rule restore_rough:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=8000,
-        runtime=30,
+        mem_mb=mem_rpca_low,
+        runtime=runtime_rpca,
     params:
         c=config["restore"]["c_rough"] or config["restore"]["c"],
         tol=config["restore"]["tol"],
@@ -63,7 +69,7 @@ checkpoint cluster:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=4000,
+        mem_mb=mem_matrix,
         runtime=10,
     params:
         linkage=config["cluster"]["linkage"],
@@ -90,8 +96,8 @@ rule refine:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=8000,
-        runtime=60,
+        mem_mb=mem_rpca_high,
+        runtime=runtime_rpca,
     params:
         c=config["restore"]["c"],
         tol=config["restore"]["tol"],

@@ -2,6 +2,12 @@
 # on the workflow's own high-resolution matrix: `snakemake verify`.
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    verify_table,
+    verify_all,
+
+
 rule verify:
     input:
         matrix="results/matrix/high.npz",
@@ -29,8 +35,8 @@ rule verify:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=8000,
-        runtime=60,
+        mem_mb=mem_rpca_high,
+        runtime=runtime_rpca,
     params:
         excluded=SHEET.damaged,
         n_originals=config["verify"]["n_originals"],
@@ -80,8 +86,8 @@ rule c_curve:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=8000,
-        runtime=60,
+        mem_mb=mem_rpca_high,
+        runtime=runtime_rpca,
     params:
         excluded=SHEET.damaged,
         c_values=config["c_study"]["grid"],
@@ -111,8 +117,8 @@ rule c_study:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=8000,
-        runtime=60,
+        mem_mb=mem_rpca_high,
+        runtime=runtime_rpca,
     params:
         c_values=config["c_study"]["values"],
         tol=config["restore"]["tol"],
