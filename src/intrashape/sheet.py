@@ -119,11 +119,15 @@ class SampleSheet:
 
             with open(schema) as handle:
                 row_schema = yaml.safe_load(handle)
+            # One validator for all rows: jsonschema.validate re-checks the schema itself on
+            # every call, which made a 1,000-row sheet cost 17 s at every DAG build (issue 12).
+            validator_class = jsonschema.validators.validator_for(row_schema)
+            validator_class.check_schema(row_schema)
+            validator = validator_class(row_schema)
             for record in table.to_dict("records"):
                 clean = {k: v for k, v in record.items() if not pd.isnull(v)}
-                try:
-                    jsonschema.validate(clean, row_schema)
-                except jsonschema.ValidationError as err:
+                err = jsonschema.exceptions.best_match(validator.iter_errors(clean))
+                if err is not None:  # the error jsonschema.validate would raise
                     raise SheetError(
                         f"sample sheet {path}: sample {clean.get('sample')!r}: {err.message}"
                     ) from None
