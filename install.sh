@@ -17,4 +17,8 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
 .venv/bin/python -m pip install --quiet -e ".[test]"
+# WITH_SLURM=1 bash install.sh: also the SLURM executor plugin (profiles/slurm, issue 12).
+if [ -n "${WITH_SLURM:-}" ]; then
+    .venv/bin/python -m pip install --quiet -e ".[slurm]"
+fi
 .venv/bin/python -c "import open3d, pymeshlab, snakemake; print('intrashape: environment ready')"
