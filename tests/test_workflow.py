@@ -107,8 +107,8 @@ def test_2d_damaged_butterfly_is_restored_closer_to_its_original(butterfly_run):
 def jobs_by_rule(dry_run_stdout):
     """(rule, sample) pairs of the jobs a dry run would execute."""
     jobs = []
-    for block in re.split(r"\n(?=(?:local)?(?:rule|checkpoint) )", dry_run_stdout):
-        head = re.match(r"(?:local)?(?:rule|checkpoint) (\w+):", block)
+    for block in re.split(r"\n(?=\s*(?:local)?(?:rule|checkpoint) )", dry_run_stdout):
+        head = re.match(r"\s*(?:local)?(?:rule|checkpoint) (\w+):", block)
         if head:
             sample = re.search(r"wildcards:.*?sample=([\w.-]+)", block)
             jobs.append((head.group(1), sample.group(1) if sample else None))
@@ -149,8 +149,8 @@ print(json.dumps(loaded))
 def updated_by(dry_run_stdout, path):
     """Rules of the jobs whose reason is that ``path`` (an input) was updated."""
     rules = set()
-    for block in re.split(r"\n(?=(?:local)?(?:rule|checkpoint) )", dry_run_stdout):
-        head = re.match(r"(?:local)?(?:rule|checkpoint) (\w+):", block)
+    for block in re.split(r"\n(?=\s*(?:local)?(?:rule|checkpoint) )", dry_run_stdout):
+        head = re.match(r"\s*(?:local)?(?:rule|checkpoint) (\w+):", block)
         reason = re.search(r"reason: (.*)", block)
         if head and reason and "Updated input files" in reason.group(1):
             if str(path) in reason.group(1):
