@@ -182,11 +182,11 @@ def all_targets(wildcards):
 
 
 # Cluster resources (issue 12): what a job asks SLURM for grows with what it holds. Peaks
-# measured with /usr/bin/time -v and a process sampler on the demos and on a 478,998-vertex scan
-# (benchmarks/README.md, "Cluster resources"): the interpreter with the library is 100-330 MB;
-# reading and reducing a scan adds about 10x its file size; CPD holds a max_points x
-# sample_max kernel; masked RPCA peaks at 4.2 x D (benchmarks/RESULTS_rpca.md). Requests are
-# about 1.5x the measured peak, and double on a retry (`attempt`).
+# measured by sampling each rule's process on the faces demo and on 20 scans of 322,812
+# vertices (benchmarks/README.md, "Cluster resources"): the interpreter with the library is
+# about 100 MB; reading and cutting a 16 MB scan peaks at 210-330 MB; evaluate holds all its
+# scans (1.2 GB for 2 damaged scans); masked RPCA peaks at 4.2 x D (RESULTS_rpca.md). Requests
+# are above every measured peak, and double on the one retry (`attempt`).
 BASE_MB = 350
 
 
