@@ -28,6 +28,7 @@ if Path(intrashape.__file__).resolve().parent != LIBRARY:
 from intrashape.configcheck import check_config, check_settings  # noqa: E402
 from intrashape.deform import get_model  # noqa: E402
 from intrashape.sheet import SampleSheet  # noqa: E402
+from intrashape.stages.template import AUTO_HIGH, AUTO_LOW_SHARE  # noqa: E402
 
 check_config(config, Path(workflow.basedir) / "schemas" / "config.schema.yaml")
 validate(config, schema="../schemas/config.schema.yaml")
@@ -257,3 +258,74 @@ def paper_figures(wildcards):
         + cluster_figures(wildcards)
         + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]
     )
+
+
+# Cluster resources (issue 12): what a job asks SLURM for grows with what it holds. Peaks
+# measured by sampling each rule's process on the faces demo and on 20 scans of 322,812
+# vertices (benchmarks/README.md, "Cluster resources"): the interpreter with the library is
+# about 100 MB; reading and cutting a 16 MB scan peaks at 210-330 MB; evaluate holds all its
+# scans (1.2 GB for 2 damaged scans); masked RPCA peaks at 4.2 x D (RESULTS_rpca.md). Requests
+# are above every measured peak, and double on the one retry (`attempt`).
+BASE_MB = 350
+
+
+def template_points(res):
+    """resolution.low / .high as a number: `auto` resolves per template at run time, so a
+    request takes its upper bound (stages.template.AUTO_HIGH, a quarter of it for low)."""
+    value = config["resolution"][res]
+    if value != "auto":
+        return int(value)
+    high = AUTO_HIGH[DIM]
+    return high if res == "high" else max(int(AUTO_LOW_SHARE * high), 100)
+
+
+def _matrix_mb(res):
+    """Size of D (float64) at a resolution, in MB: dim x points rows, one column a sample."""
+    return 8 * DIM * template_points(res) * len(SAMPLES) / 2**20
+
+
+def mem_inputs(wildcards, input, attempt):
+    """Rules that read a scan (damage, normalize, export, figures): 20 x its files."""
+    return int((BASE_MB + 20 * input.size_mb) * attempt)
+
+
+def runtime_inputs(wildcards, input, attempt):
+    return int((10 + input.size_mb) * attempt)
+
+
+def mem_align(wildcards, attempt):
+    """ICP on a scan reduced to resolution.sample_max points (KD-trees, the starts)."""
+    return int((BASE_MB + 0.015 * config["resolution"]["sample_max"]) * attempt)
+
+
+def mem_match(wildcards, attempt):
+    """CPD's max_points x sample_max kernel (float64) twice over, and the template."""
+    kernel = 8 * config["match"]["max_points"] * config["resolution"]["sample_max"]
+    return int(
+        (BASE_MB + 2 * kernel / 2**20 + 0.02 * template_points("high")) * attempt
+    )
+
+
+def mem_template(wildcards, attempt):
+    """Remeshing the template at resolution.high (pymeshlab)."""
+    return int((BASE_MB + 0.05 * template_points("high")) * attempt)
+
+
+def mem_matrix(wildcards, attempt):
+    """assemble: D and Omega at both resolutions while they are written."""
+    return int((BASE_MB + 3 * (_matrix_mb("low") + _matrix_mb("high"))) * attempt)
+
+
+def mem_rpca_low(wildcards, attempt):
+    """Masked RPCA of all samples at low resolution: 4.2 x D, 1.5x headroom."""
+    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("low")) * attempt)
+
+
+def mem_rpca_high(wildcards, attempt):
+    """Masked RPCA of a cluster at high resolution (all samples: an upper bound)."""
+    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("high")) * attempt)
+
+
+def runtime_rpca(wildcards, attempt):
+    """Minutes: 38 s measured for 30,000 x 1,000 (240 MB); 10 min plus 1 min per 10 MB of D."""
+    return int((10 + _matrix_mb("high") / 10) * attempt)
