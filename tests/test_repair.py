@@ -83,3 +83,26 @@ def test_missing_and_corrupt_regions_are_repaired_and_a_mild_difference_kept(rng
         seed=0,
     )
     assert np.array_equal(again[0].points, out[0].points)
+
+
+def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    r = np.linalg.norm(grid, axis=1)
+    hole = r < 0.25
+    rim = (r >= 0.25) & (r < 0.6)
+    observed[0, hole] = False
+    P[0, hole] = 0.0
+    # sample 0's rim around the hole is far from what the group puts there (a bad
+    # correspondence), yet not flagged: fills aligned on it cannot be trusted
+    P[0, rim, 2] += 0.3 * np.sin(9 * grid[rim, 0])
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(P, A, observed, confidence, [0], graph=graph, distances=distances,
+                         restore=mean_of_trusted, ring_width=0.3, seed=0)[0]
+    assert not out.reliable
+    assert np.array_equal(out.points[~hole], P[0, ~hole])  # every measured point kept
+    assert np.all(out.method[hole] == 3) and np.all(out.method[~hole] == 0)  # smooth fill

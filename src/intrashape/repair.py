@@ -24,11 +24,11 @@ measurement is reliably far from it: its deviation from the best fill must excee
 ``keep_factor`` times both the fill's largest validated error and the spread of the locally
 aligned samples over the region; otherwise the measurement is kept. Where the sample's own
 rim fits the aligned group much worse than the validation samples' rims do, its
-correspondence there is doubtful: a corrupted region is then kept and a missing one filled
-smoothly. A repair that would make a simple 2D outline self-intersect is refused (the next
-best fill is tried, and a corrupted region is then kept). The validated error is reported: a
-sample whose missing part the group predicts no better than a smooth fill is flagged as not
-reliably restored.
+correspondence there is doubtful: the region's measured points are then kept, only its missing
+points are filled smoothly, and the sample is reported as not reliably restored. A repair that
+would make a simple 2D outline self-intersect is refused (the next best fill is tried, and a
+corrupted region is then kept). The validated error is reported: a sample whose missing part
+the group predicts no better than a smooth fill is flagged as not reliably restored.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ class SampleRepair:
     regions : list of RegionRepair
     reliable : bool
         False when a missing region's best group-based fill validated no better than a smooth
-        fill, or could not be validated.
+        fill or could not be validated, or when the sample's rim around a region was doubtful.
     predicted_error : float
         Largest validated error over the repaired regions (units of the points; 0 if none).
     """
@@ -277,6 +277,7 @@ def repair_samples(
         conf = np.where(trusted[j], np.minimum(confidence[j], 0.49), 1.0)
         method = np.zeros(m, dtype=np.int64)
         repairs = []
+        doubtful = False
         simple = P.shape[2] == 2 and is_simple_polygon(P[j])
         for region in _regions(~trusted[j], graph):
             missing = bool((~observed[j, region]).any())
@@ -296,8 +297,22 @@ def repair_samples(
                 key=errors.get,
             ) or ["group"]
             if not ring_error <= ring_factor * ring_typical:
-                # this sample's correspondence around the region is doubtful
-                order = ["smooth"] if missing else []
+                # This sample's correspondence around the region is doubtful: its measured
+                # points are kept, its missing ones filled smoothly from everything else, and
+                # the sample is not reliably restored.
+                doubtful = True
+                lost = region[~observed[j, region]]
+                conf[region] = 0.0
+                if len(lost):
+                    known = np.ones(m, bool)
+                    known[lost] = False
+                    points[lost] = harmonic_extension(points, known, graph)[lost]
+                    conf[lost] = 1.0
+                    method[lost] = 1 + FILLS.index("smooth")
+                    repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+                else:
+                    repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
+                continue
             chosen = None
             for best in order:
                 trial = points.copy()
@@ -323,7 +338,7 @@ def repair_samples(
             method[region] = 1 + FILLS.index(chosen)
             repairs.append(RegionRepair(region, missing, chosen, errors, worst, deviation))
         missing_regions = [r for r in repairs if r.missing]
-        reliable = all(
+        reliable = not doubtful and all(
             np.isfinite(r.errors.get(r.fill, np.nan))
             and min(r.errors.get("group", np.inf), r.errors.get("local", np.inf))
             < r.errors.get("smooth", np.inf)
