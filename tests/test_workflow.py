@@ -233,14 +233,19 @@ def test_editing_a_module_reruns_exactly_the_rules_that_import_it(copied_run, mo
 
 
 def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run):
-    # the last test of this module's run: it adds b9 for real (the template choice is a
-    # checkpoint, so a dry run cannot list the jobs after it)
+    # The last test of this module's run: it adds b9 for real. With `template: auto` a new
+    # scan may move the consensus (and then every correspondence reruns), so README tells a
+    # growing study to pin the chosen template; pinned, only the new scan's jobs rerun.
     workdir, rows = butterfly_run
     proc = snakemake(workdir, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
-    choice = workdir / "results" / "template" / "choice.tsv"
-    before = pd.read_csv(choice, sep="\t").set_index("sample")["chosen"].idxmax()
+    choice = pd.read_csv(workdir / "results" / "template" / "choice.tsv", sep="\t")
+    chosen = choice.set_index("sample")["chosen"].idxmax()
+    config = workdir / "config.yaml"
+    config.write_text(config.read_text() + f"template: {chosen}\n")
     template_mtime = (workdir / "results" / "template" / "template.npz").stat().st_mtime
+    pinned = snakemake(workdir, "-n")
+    assert "Nothing to be done" in pinned.stdout + pinned.stderr  # pinning reruns nothing
     sheet = workdir / "samples.tsv"
     sheet.write_text(sheet.read_text() + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
     proc = snakemake(workdir)
@@ -248,10 +253,7 @@ def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run
     per_sample = {(r, s) for r, s in jobs if r in {"damage", "normalize", "align", "match"}}
     assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
     rules = {r for r, _ in jobs}
-    assert {"choose_template", "assemble", "restore_rough", "cluster"} <= rules
-    # b9 does not change the consensus of b1..b7, so the template and the others' matches stay
-    table = pd.read_csv(choice, sep="\t").set_index("sample")
-    assert table["chosen"].idxmax() == before and "b9" in table.index
+    assert {"assemble", "restore_rough", "cluster"} <= rules
     assert "template" not in rules
     assert (workdir / "results" / "template" / "template.npz").stat().st_mtime == template_mtime
     assert (workdir / "results" / "restored" / "b9.csv").exists()

@@ -172,7 +172,7 @@ def _local_fill(P, trusted, j, region, ring) -> tuple[np.ndarray, float, float] 
     fills, errs = [], []
     for k in range(len(P)):
         ok = trusted[k, ring]
-        if k == j or ok.sum() < dim + 2 or not trusted[k, region].all():
+        if k == j or ok.sum() < dim + 2 or trusted[k, region].mean() < 0.95:
             continue
         t = fit_similarity(P[k, ring[ok]], P[j, ring[ok]], estimate_scale=True)
         errs.append(
@@ -296,7 +296,7 @@ def repair_samples(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
                 key=errors.get,
             ) or ["group"]
-            if not ring_error <= ring_factor * ring_typical:
+            if np.isfinite(ring_typical) and not ring_error <= ring_factor * ring_typical:
                 # This sample's correspondence around the region is doubtful: its measured
                 # points are kept, its missing ones filled smoothly from everything else, and
                 # the sample is not reliably restored.
@@ -356,7 +356,7 @@ def _validate(P, trusted, j, region, ring, graph, distances, width, restore, n_v
         v
         for v in range(n)
         if v != j
-        and trusted[v, region].all()
+        and trusted[v, region].mean() >= 0.95
         and (len(ring) == 0 or trusted[v, ring].mean() >= 0.9)
     ]
     errors = {k: [] for k in FILLS}
@@ -378,8 +378,9 @@ def _validate(P, trusted, j, region, ring, graph, distances, width, restore, n_v
             ring_v = _ring(region, hidden[v], distances, width)
             candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
             rings.append(ring_error)
+            scored = region[trusted[v, region]]  # its own doubtful points prove nothing
             for k, fill in candidates.items():
-                errors[k].append(float(np.linalg.norm(fill[region] - P[v, region], axis=1).mean()))
+                errors[k].append(float(np.linalg.norm(fill[scored] - P[v, scored], axis=1).mean()))
     median = {k: float(np.median(e)) if e else float("nan") for k, e in errors.items()}
     worst = {k: float(np.max(e)) if e else float("nan") for k, e in errors.items()}
     return median, worst, float(np.median(rings))
