@@ -246,7 +246,7 @@ def compare(
             "region %d: %d points (contiguity %.2f), density %.2f (x%.1f), samples %s",
             t,
             r.points.size,
-            contiguity(lab_r, graph)["per_group"][1],
+            contiguity(lab_r, graph)["per_group"][-1],  # label 1 (the region) sorts last
             r.density,
             r.lift,
             [ids[i] for i in r.samples],
