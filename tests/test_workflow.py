@@ -489,7 +489,8 @@ def partners_on_the_refill(workdir, method):
 
     rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in (1, 2, 3, 5)]
     config = (
-        "resolution: {low: 60, high: 300}\nalign: {estimate_scale: true}\n"
+        # the template fixed: this compares two matchers, not the consensus choice
+        "template: b2\nresolution: {low: 60, high: 300}\nalign: {estimate_scale: true}\n"
         f"match: {{method: {method}, beta: 0.5, lam: 0.5}}\n"
         "damage: {samples: [b3], fraction: 0.12, mode: smooth}\n"
     )
