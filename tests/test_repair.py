@@ -101,8 +101,18 @@ def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
     graph = neighbour_graph(grid, k=8)
     distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
     A = mean_of_trusted(P, observed & (confidence < 0.5))
-    out = repair_samples(P, A, observed, confidence, [0], graph=graph, distances=distances,
-                         restore=mean_of_trusted, ring_width=0.3, seed=0)[0]
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )[0]
     assert not out.reliable
     assert np.array_equal(out.points[~hole], P[0, ~hole])  # every measured point kept
     assert np.all(out.method[hole] == 3) and np.all(out.method[~hole] == 0)  # smooth fill
