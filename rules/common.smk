@@ -316,9 +316,9 @@ def mem_matrix(wildcards, attempt):
     return int((BASE_MB + 3 * (_matrix_mb("low") + _matrix_mb("high"))) * attempt)
 
 
-def mem_rpca_low(wildcards, attempt):
-    """Masked RPCA of all samples at low resolution: 4.2 x D, 1.5x headroom."""
-    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("low")) * attempt)
+def mem_rpca_rough(wildcards, attempt):
+    """Masked RPCA of all samples at the job's resolution (restore_rough runs at both)."""
+    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb(wildcards.res)) * attempt)
 
 
 def mem_rpca_high(wildcards, attempt):

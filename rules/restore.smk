@@ -45,7 +45,7 @@ rule restore_rough:
         "../envs/intrashape.yaml"
     threads: 2
     resources:
-        mem_mb=mem_rpca_low,
+        mem_mb=mem_rpca_rough,
         runtime=runtime_rpca,
     params:
         c=config["restore"]["c_rough"],
