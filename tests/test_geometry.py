@@ -128,3 +128,18 @@ def test_cloud_projection_removes_the_noise_of_the_nearest_point(rng):
     tangential = foot - np.einsum("ij,ij->i", foot, radial)[:, None] * radial
     assert np.percentile(np.linalg.norm(tangential, axis=1), 95) < 0.01
     assert np.allclose(nearest, cKDTree(cloud).query(queries)[0])
+
+
+def test_harmonic_extension_leaves_an_unreachable_piece_at_zero():
+    from scipy import sparse
+
+    from intrashape.geometry.meshes import harmonic_extension, unanchored_nodes
+
+    # path 0-1-2 and a separate edge 3-4; only node 0 and node 2 are known
+    rows, cols = [0, 1, 3], [1, 2, 4]
+    graph = sparse.coo_matrix((np.ones(3), (rows, cols)), shape=(5, 5))
+    graph = (graph + graph.T).tocsr()
+    known = np.array([True, False, True, False, False])
+    assert unanchored_nodes(graph, known).tolist() == [False, False, False, True, True]
+    values = np.array([[0.0], [7.0], [4.0], [7.0], [7.0]])
+    assert harmonic_extension(values, known, graph).ravel().tolist() == [0, 2, 4, 0, 0]

@@ -3,8 +3,9 @@ import pytest
 import scipy.sparse as sp
 
 from intrashape.cluster import cluster_restorations, cluster_shapes, enlarge_clusters
+from intrashape.geometry.meshes import harmonic_extension
 from intrashape.matrix import point_mask, stack, unstack
-from intrashape.merge import blend, group_confidence, harmonic_extension
+from intrashape.merge import blend, group_confidence
 
 
 def test_stack_unstack_round_trip(rng):

@@ -26,10 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
-import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
-from intrashape.geometry.meshes import mesh_graph, neighbour_graph
+from intrashape.geometry.meshes import (
+    harmonic_extension,
+    mesh_graph,
+    neighbour_graph,
+    unanchored_nodes,
+)
 from intrashape.validate import check_faces, check_points
 
 __all__ = ["Damage", "select_region", "damage_shape", "MODES"]
@@ -239,27 +243,15 @@ def _harmonic_fill(points: np.ndarray, graph: sp.csr_matrix, region: np.ndarray)
     """Solve the graph Laplace equation on the region with all other points fixed."""
     graph = graph.tocsr().copy()
     graph.data[:] = 1.0
-    inside = np.flatnonzero(region)
-    outside = np.flatnonzero(~region)
     # every connected piece of the region must touch a fixed point, or the system is singular
-    sub = graph[inside][:, inside]
-    n_comp, labels = csgraph.connected_components(sub, directed=False)
-    touches = np.asarray(graph[inside][:, outside].sum(axis=1)).ravel() > 0
-    touched = np.zeros(n_comp, dtype=bool)
-    np.logical_or.at(touched, labels, touches)
-    if not np.all(touched):
+    cut_off = unanchored_nodes(graph, ~region)
+    if cut_off.any():
+        pieces = csgraph.connected_components(graph[cut_off][:, cut_off], directed=False)[0]
         raise ValueError(
-            f"{int((~touched).sum())} part(s) of the region have no intact neighbour on the "
+            f"{pieces} part(s) of the region have no intact neighbour on the "
             "graph; the smooth patch is undefined (the mesh/point cloud is disconnected there)"
         )
-    degree = np.asarray(graph.sum(axis=1)).ravel()
-    lap = (sp.diags(degree) - graph).tocsr()
-    l_ii = lap[inside][:, inside].tocsc()
-    l_ib = lap[inside][:, outside]
-    rhs = -(l_ib @ points[outside])
-    filled = points.copy()
-    filled[inside] = spla.spsolve(l_ii, rhs).reshape(len(inside), -1)
-    return filled
+    return harmonic_extension(points, ~region, graph)
 
 
 def _hermite_fill(points: np.ndarray, region: np.ndarray) -> np.ndarray:

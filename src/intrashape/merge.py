@@ -21,13 +21,11 @@ nobody tuned for:
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
 
+from intrashape.geometry.meshes import harmonic_extension
 from intrashape.validate import check_points
 
-__all__ = ["blend", "group_confidence", "harmonic_extension"]
+__all__ = ["blend", "group_confidence"]
 
 
 def group_confidence(
@@ -101,45 +99,6 @@ def group_confidence(
     return confidence
 
 
-def harmonic_extension(values: np.ndarray, known: np.ndarray, graph) -> np.ndarray:
-    """Extend values from known nodes of a graph to the others by the graph-Laplace equation.
-
-    Parameters
-    ----------
-    values : (n_nodes, d) float array
-        Values on the known nodes (the others are ignored).
-    known : (n_nodes,) bool array
-    graph : (n_nodes, n_nodes) sparse matrix
-        Symmetric adjacency (weights > 0 on edges).
-
-    Returns
-    -------
-    (n_nodes, d) float array
-        ``values`` on the known nodes; on each unknown node the weighted mean of its
-        neighbours (the discrete harmonic interpolant). Unknown nodes in a component without a
-        known node get 0.
-    """
-    values = np.asarray(values, dtype=float)
-    known = np.asarray(known, dtype=bool)
-    out = np.where(known[:, None], values, 0.0)
-    unknown = np.flatnonzero(~known)
-    if len(unknown) == 0 or not known.any():
-        return out
-    graph = sp.csr_matrix(graph)
-    laplacian = (sp.diags(np.asarray(graph.sum(axis=1)).ravel()) - graph).tocsr()
-    l_uu = laplacian[unknown][:, unknown]
-    l_uk = laplacian[unknown][:, np.flatnonzero(known)]
-    rhs = -(l_uk @ values[known])
-    # a component of unknown nodes that touches no known node has no boundary values: 0 there
-    touches = np.asarray(abs(l_uk).sum(axis=1)).ravel() > 0
-    _, label = connected_components(graph[unknown][:, unknown], directed=False)
-    anchored = np.isin(label, np.unique(label[touches]))
-    sub = np.flatnonzero(anchored)
-    if len(sub):
-        out[unknown[sub]] = spla.splu(l_uu[sub][:, sub].tocsc()).solve(rhs[sub])
-    return out
-
-
 def blend(measured: np.ndarray, restored: np.ndarray, confidence: np.ndarray, graph=None):
     """Confidence-weighted merge, the restored part shifted to meet the kept measurement.
 
@@ -157,8 +116,8 @@ def blend(measured: np.ndarray, restored: np.ndarray, confidence: np.ndarray, gr
     -------
     (n_points, dim) float array
         ``c (restored + offset) + (1 - c) measured``, where ``offset`` is the harmonic
-        extension (:func:`harmonic_extension`) of ``measured - restored`` from the points kept
-        as measured (``c == 0``).
+        extension (:func:`intrashape.geometry.meshes.harmonic_extension`) of
+        ``measured - restored`` from the points kept as measured (``c == 0``).
     """
     measured = check_points(measured, "measured")
     restored = check_points(restored, "restored", dim=measured.shape[1])

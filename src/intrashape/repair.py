@@ -40,9 +40,10 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
+from intrashape.geometry.meshes import harmonic_extension
 from intrashape.geometry.polygons import is_simple_polygon
 from intrashape.geometry.transforms import fit_similarity
-from intrashape.merge import blend, harmonic_extension
+from intrashape.merge import blend
 from intrashape.validate import check_points
 
 __all__ = ["FILLS", "RegionRepair", "SampleRepair", "repair_samples", "template_distances"]

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from intrashape.geometry.meshes import harmonic_extension
 from intrashape.matrix import point_mask, unstack
-from intrashape.merge import blend, group_confidence, harmonic_extension
+from intrashape.merge import blend, group_confidence
 from intrashape.normalize import Similarity
 from intrashape.rpca import complete_from_low_rank, masked_rpca
 

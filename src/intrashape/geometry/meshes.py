@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import spsolve
 
 from intrashape.geometry.curves import contour_gaps
 from intrashape.geometry.surface import Surface
@@ -18,12 +20,14 @@ __all__ = [
     "crop_mesh",
     "decimate_quadric",
     "densify_surface",
+    "harmonic_extension",
     "mesh_area",
     "mesh_graph",
     "neighbour_graph",
     "nonmanifold_edges",
     "remesh_uniform",
     "rim_vertices",
+    "unanchored_nodes",
 ]
 
 
@@ -476,3 +480,67 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
             f"clean the mesh (e.g. in MeshLab) or choose another resolution"
         )
     return Surface(v, f)
+
+
+def harmonic_extension(values: np.ndarray, known: np.ndarray, graph) -> np.ndarray:
+    """Extend values from known nodes of a graph to the others by the graph-Laplace equation.
+
+    Parameters
+    ----------
+    values : (n_nodes, d) float array
+        Values on the known nodes (the others are ignored).
+    known : (n_nodes,) bool array
+    graph : (n_nodes, n_nodes) sparse matrix
+        Symmetric adjacency (weights > 0 on edges).
+
+    Returns
+    -------
+    (n_nodes, d) float array
+        ``values`` on the known nodes; on each unknown node the weighted mean of its
+        neighbours (the discrete harmonic interpolant). Unknown nodes in a component without a
+        known node get 0.
+    """
+    values = np.asarray(values, dtype=float)
+    known = np.asarray(known, dtype=bool)
+    out = np.where(known[:, None], values, 0.0)
+    unknown = np.flatnonzero(~known)
+    if len(unknown) == 0 or not known.any():
+        return out
+    graph = sparse.csr_matrix(graph)
+    laplacian = (sparse.diags(np.asarray(graph.sum(axis=1)).ravel()) - graph).tocsr()
+    l_uu = laplacian[unknown][:, unknown]
+    l_uk = laplacian[unknown][:, np.flatnonzero(known)]
+    rhs = -(l_uk @ values[known])
+    # a component of unknown nodes that touches no known node has no boundary values: 0 there
+    sub = np.flatnonzero(~unanchored_nodes(graph, known)[unknown])
+    if len(sub):
+        solved = spsolve(l_uu[sub][:, sub].tocsc(), rhs[sub])
+        out[unknown[sub]] = np.asarray(solved).reshape(len(sub), -1)
+    return out
+
+
+def unanchored_nodes(graph, known: np.ndarray) -> np.ndarray:
+    """Unknown nodes whose connected piece of unknown nodes touches no known node.
+
+    Parameters
+    ----------
+    graph : (n_nodes, n_nodes) sparse matrix
+        Symmetric adjacency.
+    known : (n_nodes,) bool array
+
+    Returns
+    -------
+    (n_nodes,) bool array
+        True on the unknown nodes that :func:`harmonic_extension` cannot reach (it gives them
+        0); False elsewhere.
+    """
+    known = np.asarray(known, dtype=bool)
+    graph = sparse.csr_matrix(graph)
+    unknown = np.flatnonzero(~known)
+    out = np.zeros(len(known), dtype=bool)
+    if len(unknown) == 0:
+        return out
+    touches = np.asarray(abs(graph[unknown][:, np.flatnonzero(known)]).sum(axis=1)).ravel() > 0
+    _, label = connected_components(graph[unknown][:, unknown], directed=False)
+    out[unknown] = ~np.isin(label, np.unique(label[touches]))
+    return out
