@@ -40,6 +40,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
+from intrashape.geometry.curves import contour_arclength
 from intrashape.geometry.meshes import harmonic_extension
 from intrashape.geometry.polygons import is_simple_polygon
 from intrashape.geometry.transforms import fit_similarity
@@ -71,10 +72,9 @@ def template_distances(points: np.ndarray, *, ordered: bool, radius: float) -> s
     pts = check_points(points, "points")
     m = len(pts)
     if ordered:
-        seg = np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1)
-        s = np.concatenate([[0.0], np.cumsum(seg[:-1])])
+        s, length = contour_arclength(pts)
         d = np.abs(s[:, None] - s[None, :])
-        d = np.minimum(d, seg.sum() - d)
+        d = np.minimum(d, length - d)
         rows, cols = np.nonzero(d <= radius)
         values = d[rows, cols]
     else:

@@ -56,6 +56,7 @@ from intrashape.geometry.curves import (
     signed_area,
 )
 from intrashape.geometry.transforms import Similarity, fit_similarity
+from intrashape.normalize import rms_radius
 from intrashape.validate import check_contour
 
 __all__ = ["Outline", "OutlineMatch", "match_outline"]
@@ -103,7 +104,7 @@ class OutlineMatch:
 def _unit(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """Centre and scale to unit RMS radius (Eq. 8); returns (points, centre, scale)."""
     centre = points.mean(axis=0)
-    scale = float(np.sqrt(np.mean(np.sum((points - centre) ** 2, axis=1))))
+    scale = rms_radius(points)
     return (points - centre) / scale, centre, scale
 
 

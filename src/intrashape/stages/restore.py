@@ -149,13 +149,14 @@ def refine(
     D, flagged = matrix.D[:, columns], matrix.flagged[columns]
     names = [ids[k] for k in columns]
     grid, errors, smooth = np.array([float("nan")]), np.array([float("nan")]), float("nan")
+    graph = template.graph("high")  # held-out regions of choose_c and the repair's regions
     if c == "auto":
         choice = choose_c(
             D,
             observed,
             flagged,
             dim=matrix.dim,
-            graph=template.graph("high"),
+            graph=graph,
             seed=seed,
             max_iter=max_iter,
         )
@@ -197,7 +198,7 @@ def refine(
         point_mask(matrix.observed[:, columns], dim),
         confidence.T,
         keep,
-        graph=template.graph("high"),
+        graph=graph,
         distances=template_distances(
             template.high_points, ordered=dim == 2, radius=RING_WIDTH[dim]
         ),
