@@ -28,7 +28,7 @@ if Path(intrashape.__file__).resolve().parent != LIBRARY:
 from intrashape.configcheck import check_config, check_settings  # noqa: E402
 from intrashape.deform import get_model  # noqa: E402
 from intrashape.sheet import SampleSheet  # noqa: E402
-from intrashape.stages.template import AUTO_HIGH, AUTO_LOW_SHARE  # noqa: E402
+from intrashape.stages.template import auto_resolutions  # noqa: E402
 
 check_config(config, Path(workflow.basedir) / "schemas" / "config.schema.yaml")
 validate(config, schema="../schemas/config.schema.yaml")
@@ -271,12 +271,9 @@ BASE_MB = 350
 
 def template_points(res):
     """resolution.low / .high as a number: `auto` resolves per template at run time, so a
-    request takes its upper bound (stages.template.AUTO_HIGH, a quarter of it for low)."""
-    value = config["resolution"][res]
-    if value != "auto":
-        return int(value)
-    high = AUTO_HIGH[DIM]
-    return high if res == "high" else max(int(AUTO_LOW_SHARE * high), 100)
+    request takes its upper bound over templates (stages.template.auto_resolutions)."""
+    low, high = auto_resolutions(DIM, config["resolution"]["low"], config["resolution"]["high"])
+    return {"low": low, "high": high}[res]
 
 
 def _matrix_mb(res):

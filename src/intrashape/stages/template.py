@@ -10,7 +10,7 @@ import pandas as pd
 from intrashape.artifacts import NormalizedShape, TemplateRecord
 from intrashape.template import consensus_template, sample_template
 
-__all__ = ["choose_template", "resolutions", "template"]
+__all__ = ["auto_resolutions", "choose_template", "resolutions", "template"]
 
 LOG = logging.getLogger("intrashape")
 
@@ -89,9 +89,20 @@ def resolutions(normalized: NormalizedShape, low: int | str, high: int | str) ->
     outline such as a wing's landmarks would otherwise leave a coarse polygon); ``auto`` low: a
     quarter of the high resolution, at least 100.
     """
-    dim, count = normalized.points.shape[1], len(normalized.points)
+    return auto_resolutions(normalized.points.shape[1], low, high, count=len(normalized.points))
+
+
+def auto_resolutions(
+    dim: int, low: int | str, high: int | str, *, count: int | None = None
+) -> tuple[int, int]:
+    """The rule of :func:`resolutions` for a ``dim``-D template of ``count`` points.
+
+    ``count=None`` gives the upper bound over templates (no 3D cap): what a job's resources
+    must allow for before the template is chosen (``rules/common.smk``).
+    """
     if high == "auto":
-        high = max(min(AUTO_HIGH[dim], count) if dim == 3 else AUTO_HIGH[dim], 10)
+        cap = AUTO_HIGH[dim] if count is None or dim != 3 else min(AUTO_HIGH[dim], count)
+        high = max(cap, 10)
     if low == "auto":
         low = max(min(int(AUTO_LOW_SHARE * high), high), min(100, high))
     return int(low), int(high)
