@@ -28,6 +28,7 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 from scipy.spatial import cKDTree
 
+from intrashape.geometry.clouds import local_planes
 from intrashape.geometry.meshes import (
     harmonic_extension,
     mesh_graph,
@@ -410,9 +411,7 @@ def _outward_normals(points: np.ndarray, faces, where: np.ndarray, centre: int) 
         tree = cKDTree(points)
         query = np.concatenate([[centre], where])
         _, nb = tree.query(points[query], k=k + 1)
-        local = points[nb] - points[nb].mean(axis=1, keepdims=True)
-        _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))
-        normals = vec[:, :, 0]
+        normals = local_planes(points, nb)[1]
         normals *= np.where(normals @ normals[0] < 0, -1.0, 1.0)[:, None]
         normals = normals[1:]
         if np.einsum("ij,ij->", normals, points[where] - centroid) < 0:
