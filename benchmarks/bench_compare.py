@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from intrashape.artifacts import ComparisonRecord
 from intrashape.compare.coclustering import CrossAssociations
 from intrashape.compare.distances import common_frame
 from intrashape.compare.planted import planted_blocks, planted_bulge, planted_low_rank_shapes
-from intrashape.compare.record import ComparisonRecord
 from intrashape.compare.regions import detect_regions, match_regions
 from intrashape.compare.separation import label_separation
 from intrashape.compare.spatial import contiguity, cycle_graph

@@ -2,7 +2,7 @@
 
 from typing import TYPE_CHECKING
 
-from intrashape.compare.record import ComparisonRecord
+from intrashape.artifacts import ComparisonRecord
 from intrashape.logs import rule_logger
 from intrashape.stages.compare_figures import comparison_figure
 

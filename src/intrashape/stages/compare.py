@@ -10,9 +10,8 @@ import numpy as np
 import pandas as pd
 from sklearn.metrics import adjusted_rand_score
 
-from intrashape.artifacts import ClusterRecord, RestoredRecord, TemplateRecord
+from intrashape.artifacts import ClusterRecord, ComparisonRecord, RestoredRecord, TemplateRecord
 from intrashape.compare.distances import common_frame, dendrogram_order, rms_distance_matrix
-from intrashape.compare.record import ComparisonRecord
 from intrashape.compare.regions import binarise, detect_regions, filter_displacements
 from intrashape.compare.separation import label_separation
 from intrashape.compare.spatial import contiguity, template_graph

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from intrashape.compare.record import ComparisonRecord
+from intrashape.artifacts import ComparisonRecord
 from intrashape.figures.comparison import (
     UNIT,
     plot_biclusters,
