@@ -24,13 +24,14 @@ record = export(
     log=log,
 )
 faces = template.high_faces
+shape = record.points if record.outline is None else record.outline
 for path in snakemake.output.shapes:
     size, origin = (
         (None, (0.0, 0.0))
         if path.endswith((".ply", ".csv"))
-        else image_size(normalized, inp.original, record.points)
+        else image_size(normalized, inp.original, shape)
     )
     if origin != (0.0, 0.0):
         log.info("%s: pixel (0, 0) is the point %s (PNG text %s)", path, origin, ORIGIN_KEY)
-    write_shape(path, record.points, faces, size, origin)
+    write_shape(path, shape, faces, size, origin)
 record.save(snakemake.output.arrays)

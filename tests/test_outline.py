@@ -215,3 +215,30 @@ def test_polygon_predicates():
     assert segments_cross(
         np.array([[0, 0]]), np.array([[1, 1]]), np.array([[0, 1]]), np.array([[1, 0]])
     ).tolist() == [True]
+
+
+def test_kept_stretches_are_exported_along_the_measured_outline():
+    """A template row every 1/10 of the lobed outline skips its fingers' tips; joined along
+    the measured outline the export keeps every measured vertex, in order, as a simple polygon.
+    """
+    from intrashape.geometry.curves import insert_measured_arcs, signed_area
+
+    outline = lobed(600)
+    rows = outline[::10]  # row k sits on the outline: a kept measurement
+    kept = np.ones(len(rows), bool)
+    chords = rows.copy()
+    joined = insert_measured_arcs(rows, kept, outline)
+    assert len(joined) == len(outline) and np.allclose(joined, outline)
+    assert abs(signed_area(chords)) < 0.97 * abs(signed_area(outline))  # chords cut the tips
+    # travelled the other way round (a mirrored match), the same vertices come back reversed
+    back = insert_measured_arcs(rows[::-1], kept, outline)
+    index = np.argmin(np.linalg.norm(back[:, None] - outline[None], axis=2), axis=1)
+    assert len(back) == len(outline) and np.all(np.diff(index) % len(outline) == len(outline) - 1)
+    # a repaired row is not joined to its neighbours: its stretch is left to the fill
+    kept[5] = False
+    partial = insert_measured_arcs(rows, kept, outline)
+    assert len(partial) == len(outline) - 2 * 9
+    assert is_simple_polygon(partial)
+    # rows that do not follow each other along the outline are never joined by a long arc
+    jumbled = rows[[0, 30, 1, 31]]
+    assert len(insert_measured_arcs(jumbled, np.ones(4, bool), outline)) == 4

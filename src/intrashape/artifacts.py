@@ -62,7 +62,7 @@ __all__ = [
 ]
 
 #: Layout version of every record; bump it when a record's keys or dtypes change.
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 
 _DTYPES = {"f": np.float64, "i": np.int64, "b": np.bool_, "U": np.str_}
 _KINDS = {"f": "fiub", "i": "iub", "b": "b", "U": "U"}
@@ -397,7 +397,10 @@ class RestoredRecord(Artifact):
     how much of each exported point comes from the group; ``method``: per point, 0 measured,
     1 + index into :data:`intrashape.repair.FILLS` for repaired points; ``reliable``: False
     when the group predicted a missing part of this sample no better than a smooth fill;
-    ``predicted_error``: the largest held-out error of the fills used (RMS radii).
+    ``predicted_error``: the largest held-out error of the fills used (RMS radii);
+    ``outline`` (2D only): the exported outline, ``points`` with the measured outline's own
+    vertices between consecutive kept measurements
+    (:func:`intrashape.geometry.curves.insert_measured_arcs`), which the shape files hold.
     """
 
     points: np.ndarray = spec("f", 2)
@@ -408,6 +411,7 @@ class RestoredRecord(Artifact):
     method: np.ndarray = spec("i", 1)
     reliable: bool = spec("b")
     predicted_error: float = spec("f")
+    outline: np.ndarray | None = spec("f", 2, optional=True)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The fields as a dict (for :func:`intrashape.evaluate.restoration_error`)."""

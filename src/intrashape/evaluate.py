@@ -95,7 +95,8 @@ def restoration_error(
     arrays : dict
         A sample's exported arrays (input coordinates): ``points`` (exported shape),
         ``restored`` (the column of A), ``measured`` (the column of D, null points substituted)
-        and ``observed`` (per-point flags).
+        and ``observed`` (per-point flags); in 2D optionally ``outline``, the exported outline
+        of the shape files, which the symmetric distance after then measures.
     truth_points : (n, dim) float array
         The undamaged original, in the same input coordinates.
     truth_faces : (n_faces, 3) int array or None
@@ -138,7 +139,11 @@ def restoration_error(
         out["symmetric_before"] = _symmetric(
             densify_surface(damaged_points, damaged_faces), dense, tree
         )
+        outline = arrays.get("outline")
+        exported = arrays["points"] if outline is None else outline
         out["symmetric_after"] = _symmetric(
-            densify_surface(arrays["points"], restored_faces), dense, tree
+            densify_surface(exported, None if outline is not None else restored_faces),
+            dense,
+            tree,
         )
     return out

@@ -17,6 +17,7 @@ __all__ = [
     "contour_arclength",
     "contour_distances",
     "contour_gaps",
+    "insert_measured_arcs",
     "points_at_arclength",
     "project_to_contour",
     "resample_contour",
@@ -241,3 +242,68 @@ def resample_outline(points: np.ndarray, spacing: float) -> np.ndarray:
         pieces.append(np.column_stack([np.interp(u, t, run[:, j]) for j in range(2)]))
         first = end + 1
     return np.concatenate(pieces)
+
+
+def insert_measured_arcs(
+    points: np.ndarray,
+    kept: np.ndarray,
+    outline: np.ndarray,
+    *,
+    max_fraction: float = 0.25,
+) -> np.ndarray:
+    """A restored outline that follows the measured outline between kept partners.
+
+    ``points`` are a sample's restored points in template order; where two consecutive rows
+    are both kept measurements (partners on the sample's own ``outline``), a polyline through
+    the rows alone cuts across whatever part of the measured outline lies between them (a
+    tail the template lacks, a skipped bend). This inserts the outline's own vertices there,
+    so that a kept stretch is exported exactly as measured and only repaired rows depart from
+    the measurement.
+
+    Parameters
+    ----------
+    points : (M, 2) float array
+        Restored points in template (cyclic) order, in the coordinates of ``outline``.
+    kept : (M,) bool array
+        Rows that are kept measurements: they lie on ``outline``.
+    outline : (n, 2) float array
+        The sample's ordered closed outline (its gap segments, if any, are ordinary segments
+        here; kept rows are never on both sides of a gap, since a gap's rows are missing).
+    max_fraction : float
+        An arc longer than this share of the perimeter between two consecutive kept rows is
+        not inserted (the rows then do not follow each other along the outline).
+
+    Returns
+    -------
+    (L, 2) float64 array
+        ``points`` with, after every kept row followed by a kept row, the outline vertices
+        strictly between them along the rows' direction of travel; L >= M.
+    """
+    p = check_points(points, "points", dim=2)
+    c = check_points(outline, "outline", dim=2)
+    kept = np.asarray(kept, dtype=bool)
+    if kept.shape != (len(p),):
+        raise ValueError(f"kept must have shape ({len(p)},), got {kept.shape}")
+    s, length = contour_arclength(c)
+    rows = np.flatnonzero(kept)
+    if len(rows) < 3 or length <= 0:
+        return p.copy()
+    u = np.full(len(p), np.nan)
+    u[rows] = _project_to_contour(c, s, length, p[rows])
+    nxt = np.roll(np.arange(len(p)), -1)
+    pairs = np.flatnonzero(kept & kept[nxt])
+    step = np.mod(u[nxt[pairs]] - u[pairs] + 0.5 * length, length) - 0.5 * length
+    direction = 1.0 if np.median(step) >= 0 else -1.0
+    pieces = []
+    for k in range(len(p)):
+        pieces.append(p[k : k + 1])
+        if not (kept[k] and kept[nxt[k]]):
+            continue
+        arc = np.mod(direction * (u[nxt[k]] - u[k]), length)
+        if arc <= 0 or arc > max_fraction * length:
+            continue
+        ahead = np.mod(direction * (s - u[k]), length)  # each vertex's distance along travel
+        inside = np.flatnonzero((ahead > 1e-9 * length) & (ahead < arc - 1e-9 * length))
+        if len(inside):
+            pieces.append(c[inside[np.argsort(ahead[inside])]])
+    return np.concatenate(pieces, axis=0)

@@ -13,6 +13,7 @@ from intrashape.artifacts import (
     RestoredRecord,
     TemplateRecord,
 )
+from intrashape.geometry.curves import insert_measured_arcs
 from intrashape.io import read_shape
 from intrashape.io.writers import raster_frame
 from intrashape.restore import sample_restoration
@@ -50,6 +51,8 @@ def export(
     Returns
     -------
     RestoredRecord
+        In 2D, ``outline`` follows the measured outline between consecutive kept
+        measurements, so that the shape files keep every measured detail.
     """
     col = refined.sample_ids.tolist().index(sample)
     dim = matched.high_points.shape[1]
@@ -65,6 +68,13 @@ def export(
         to_input,
     )
     reliable = bool(refined.reliable[col])
+    method = np.asarray(refined.method[:, col], dtype=np.int64)
+    outline = None
+    if dim == 2:
+        # kept measurements are joined along the measured outline, not by chords
+        measured = normalized.transform.inverse().apply(normalized.points)
+        kept = out.observed & (method == 0)
+        outline = insert_measured_arcs(out.points, kept, measured)
     log.info(
         "sample %s: %d points, %.1f%% missing, %.1f%% repaired%s",
         sample,
@@ -79,9 +89,10 @@ def export(
         measured=out.measured,
         observed=out.observed,
         confidence=out.confidence,
-        method=np.asarray(refined.method[:, col], dtype=np.int64),
+        method=method,
         reliable=reliable,
         predicted_error=float(refined.predicted_error[col]),
+        outline=outline,
     )
 
 
