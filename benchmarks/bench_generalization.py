@@ -445,12 +445,20 @@ def mask_of(path: Path) -> np.ndarray:
     return raster(shape.points, shape.image_shape)
 
 
-def png_mask(path: Path) -> np.ndarray:
-    """A restored silhouette as written (non-zero pixels)."""
+def png_mask(path: Path) -> tuple[np.ndarray, tuple[int, int]]:
+    """A restored silhouette as written (non-zero pixels) and its origin (rows, cols).
+
+    The origin is the input-frame position of pixel (0, 0), which the writer stores in the
+    PNG text chunk ``intrashape:origin`` (x y) when the outline reaches negative
+    coordinates (a contour input: its pixel-boundary outline starts at -0.5).
+    """
     from PIL import Image
 
+    from intrashape.io.writers import ORIGIN_KEY
+
     with Image.open(path) as im:
-        return np.asarray(im.convert("L")) > 0
+        x0, y0 = (float(v) for v in im.info.get(ORIGIN_KEY, "0 0").split())
+        return np.asarray(im.convert("L")) > 0, (int(round(y0)), int(round(x0)))
 
 
 def iou(a: np.ndarray, b: np.ndarray, shift=(0, 0)) -> float:
@@ -568,7 +576,8 @@ def evaluate(group: Group, gdir: Path, run: dict) -> list[dict]:
             if damaged:
                 row["before"] = 1 - iou(mask_of(Path(r.input)), truth, shift)
             if ok and out.exists():
-                value = iou(png_mask(out), truth, shift)
+                mask, (oy, ox) = png_mask(out)
+                value = iou(mask, truth, (shift[0] - oy, shift[1] - ox))
                 row["after" if damaged else "intact_iou"] = 1 - value if damaged else value
         else:
             if damaged:

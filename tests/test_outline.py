@@ -242,3 +242,21 @@ def test_kept_stretches_are_exported_along_the_measured_outline():
     # rows that do not follow each other along the outline are never joined by a long arc
     jumbled = rows[[0, 30, 1, 31]]
     assert len(insert_measured_arcs(jumbled, np.ones(4, bool), outline)) == 4
+
+
+def test_a_gap_only_interpolated_is_closed_by_its_own_chord():
+    """Rows smoothly interpolated across a gap are replaced by the measured outline between
+    the kept rows around it: the stretches up to the gap's ends stay, the gap keeps its chord."""
+    from intrashape.geometry.curves import insert_measured_arcs
+
+    full = lobed(600)
+    outline = np.delete(full, np.arange(100, 160), axis=0)  # a missing arc: one long segment
+    rows = full[::10].copy()
+    kept = np.ones(len(rows), bool)
+    kept[9:17] = False  # rows 9..16 lie in or near the gap (arc 90..160): not measured there
+    rows[9:17] = np.linspace(rows[8], rows[17], 10)[1:-1]  # a smooth (straight) fill
+    without = insert_measured_arcs(rows, kept, outline)
+    assert len(without) < len(outline)  # the fill's rows cut across the measured 81..99
+    joined = insert_measured_arcs(rows, kept, outline, bridged=~kept)
+    assert len(joined) == len(outline) and np.allclose(joined, outline)
+    assert is_simple_polygon(joined)

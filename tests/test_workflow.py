@@ -92,10 +92,13 @@ def test_2d_run_writes_every_output(butterfly_run):
         arrays = np.load(res / "restored" / f"{sample}.npz", allow_pickle=False)
         assert arrays["points"].shape == (160, 2)
         # the shape files hold the outline: the template-order points, joined along the
-        # measured outline where both neighbours are kept measurements
+        # measured outline where both neighbours are kept measurements; every kept
+        # measurement is in it, in template order
         assert np.allclose(contour.points, arrays["outline"])
-        outline = arrays["outline"]
-        rows = [np.flatnonzero(np.all(np.isclose(outline, p), axis=1)) for p in arrays["points"]]
+        outline, kept = arrays["outline"], arrays["method"] == 0
+        rows = [
+            np.flatnonzero(np.all(np.isclose(outline, p), axis=1)) for p in arrays["points"][kept]
+        ]
         assert all(len(r) for r in rows) and np.all(np.diff([r[0] for r in rows]) > 0)
         assert np.all((arrays["confidence"] >= 0) & (arrays["confidence"] <= 1))
         # measured points are exported as measured; repaired ones say which fill made them

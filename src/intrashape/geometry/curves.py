@@ -249,6 +249,7 @@ def insert_measured_arcs(
     kept: np.ndarray,
     outline: np.ndarray,
     *,
+    bridged: np.ndarray | None = None,
     max_fraction: float = 0.25,
 ) -> np.ndarray:
     """A restored outline that follows the measured outline between kept partners.
@@ -258,7 +259,10 @@ def insert_measured_arcs(
     the rows alone cuts across whatever part of the measured outline lies between them (a
     tail the template lacks, a skipped bend). This inserts the outline's own vertices there,
     so that a kept stretch is exported exactly as measured and only repaired rows depart from
-    the measurement.
+    the measurement. A run of ``bridged`` rows between two kept rows (missing rows that were
+    only interpolated across a gap, not restored from the group) is replaced by the measured
+    outline between the two kept rows, which crosses the gap by its own chord: the measured
+    stretches up to the gap's ends are kept, as in the input.
 
     Parameters
     ----------
@@ -267,43 +271,62 @@ def insert_measured_arcs(
     kept : (M,) bool array
         Rows that are kept measurements: they lie on ``outline``.
     outline : (n, 2) float array
-        The sample's ordered closed outline (its gap segments, if any, are ordinary segments
-        here; kept rows are never on both sides of a gap, since a gap's rows are missing).
+        The sample's ordered closed outline, its gap segments included as ordinary segments.
+    bridged : (M,) bool array, optional
+        Rows (not kept) that a run of them between kept rows may be replaced by the measured
+        outline; default none.
     max_fraction : float
         An arc longer than this share of the perimeter between two consecutive kept rows is
-        not inserted (the rows then do not follow each other along the outline).
+        not inserted (the rows then do not follow each other along the outline); twice this
+        across a bridged run.
 
     Returns
     -------
     (L, 2) float64 array
-        ``points`` with, after every kept row followed by a kept row, the outline vertices
-        strictly between them along the rows' direction of travel; L >= M.
+        The rows in template order (a replaced bridged run left out) with, after every kept
+        row whose next kept row follows it, the outline vertices strictly between them along
+        the rows' direction of travel.
     """
     p = check_points(points, "points", dim=2)
     c = check_points(outline, "outline", dim=2)
+    m = len(p)
     kept = np.asarray(kept, dtype=bool)
-    if kept.shape != (len(p),):
-        raise ValueError(f"kept must have shape ({len(p)},), got {kept.shape}")
+    bridged = np.zeros(m, bool) if bridged is None else np.asarray(bridged, dtype=bool) & ~kept
+    for name, a in (("kept", kept), ("bridged", bridged)):
+        if a.shape != (m,):
+            raise ValueError(f"{name} must have shape ({m},), got {a.shape}")
     s, length = contour_arclength(c)
     rows = np.flatnonzero(kept)
     if len(rows) < 3 or length <= 0:
         return p.copy()
-    u = np.full(len(p), np.nan)
+    u = np.full(m, np.nan)
     u[rows] = _project_to_contour(c, s, length, p[rows])
-    nxt = np.roll(np.arange(len(p)), -1)
+    nxt = np.roll(np.arange(m), -1)
     pairs = np.flatnonzero(kept & kept[nxt])
+    if len(pairs) == 0:
+        return p.copy()
     step = np.mod(u[nxt[pairs]] - u[pairs] + 0.5 * length, length) - 0.5 * length
     direction = 1.0 if np.median(step) >= 0 else -1.0
-    pieces = []
-    for k in range(len(p)):
-        pieces.append(p[k : k + 1])
-        if not (kept[k] and kept[nxt[k]]):
+    arcs, dropped = {}, np.zeros(m, bool)
+    for k in rows:
+        j, between = (k + 1) % m, []
+        while bridged[j] and j != k:
+            between.append(j)
+            j = (j + 1) % m
+        if not kept[j] or j == k:
             continue
-        arc = np.mod(direction * (u[nxt[k]] - u[k]), length)
-        if arc <= 0 or arc > max_fraction * length:
+        arc = np.mod(direction * (u[j] - u[k]), length)
+        limit = max_fraction * length * (2.0 if between else 1.0)
+        if arc <= 0 or arc > limit:
             continue
         ahead = np.mod(direction * (s - u[k]), length)  # each vertex's distance along travel
         inside = np.flatnonzero((ahead > 1e-9 * length) & (ahead < arc - 1e-9 * length))
-        if len(inside):
-            pieces.append(c[inside[np.argsort(ahead[inside])]])
+        arcs[k] = c[inside[np.argsort(ahead[inside])]]
+        dropped[between] = True
+    pieces = []
+    for k in range(m):
+        if not dropped[k]:
+            pieces.append(p[k : k + 1])
+        if k in arcs:
+            pieces.append(arcs[k])
     return np.concatenate(pieces, axis=0)

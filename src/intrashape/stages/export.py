@@ -16,6 +16,7 @@ from intrashape.artifacts import (
 from intrashape.geometry.curves import insert_measured_arcs
 from intrashape.io import read_shape
 from intrashape.io.writers import raster_frame
+from intrashape.repair import FILLS
 from intrashape.restore import sample_restoration
 
 __all__ = ["export", "image_size"]
@@ -73,8 +74,10 @@ def export(
     if dim == 2:
         # kept measurements are joined along the measured outline, not by chords
         measured = normalized.transform.inverse().apply(normalized.points)
+        # and a gap only interpolated smoothly is closed by its own chord, as measured
         kept = out.observed & (method == 0)
-        outline = insert_measured_arcs(out.points, kept, measured)
+        bridged = _gap_runs(method == 1 + FILLS.index("smooth"), out.observed)
+        outline = insert_measured_arcs(out.points, kept, measured, bridged=bridged)
     log.info(
         "sample %s: %d points, %.1f%% missing, %.1f%% repaired%s",
         sample,
@@ -94,6 +97,21 @@ def export(
         predicted_error=float(refined.predicted_error[col]),
         outline=outline,
     )
+
+
+def _gap_runs(smooth: np.ndarray, observed: np.ndarray) -> np.ndarray:
+    """Cyclic runs of smoothly filled rows that hold a missing row (a gap and its rim band)."""
+    out = np.zeros(len(smooth), bool)
+    if smooth.all() or not smooth.any():
+        return smooth & ~observed.all()
+    start = int(np.flatnonzero(~smooth)[0])
+    order = np.roll(np.arange(len(smooth)), -start)
+    run = np.cumsum(~smooth[order])  # rows of one run share a label
+    for label in np.unique(run[smooth[order]]):
+        rows = order[(run == label) & smooth[order]]
+        if not observed[rows].all():
+            out[rows] = True
+    return out
 
 
 def image_size(normalized: NormalizedShape, original, points: np.ndarray):
