@@ -116,3 +116,38 @@ def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
     assert not out.reliable
     assert np.array_equal(out.points[~hole], P[0, ~hole])  # every measured point kept
     assert np.all(out.method[hole] == 3) and np.all(out.method[~hole] == 0)  # smooth fill
+
+
+def test_a_region_no_other_sample_holds_is_filled_smoothly_and_flagged(rng):
+    """Where every other sample distrusts the region, no fill can be validated: the group's
+    estimate there is a guess, so the missing points are interpolated from the rim (the smooth
+    fill), not invented, and the sample is not reliably restored."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    centre = np.linalg.norm(grid - [0.0, 0.0], axis=1) < 0.35
+    observed[0, centre] = False
+    P[0, centre] = 0.0
+    confidence[1:, centre] = 1.0  # the rest of the group does not trust it either
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    A = np.zeros_like(P)  # a group estimate far from anything (it would be a guess there)
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )[0]
+    missing = [r for r in out.regions if r.missing]
+    assert [r.fill for r in missing] == ["smooth"] and not out.reliable
+    assert np.all(out.method[centre] == 3)
+    # the smooth fill stays within the rim's heights (a harmonic interpolation)
+    rim = P[0, ~centre, 2]
+    assert np.all(out.points[centre, 2] >= rim.min() - 1e-9)

@@ -27,8 +27,11 @@ rim fits the aligned group much worse than the validation samples' rims do, its
 correspondence there is doubtful: the region's measured points are then kept, only its missing
 points are filled smoothly, and the sample is reported as not reliably restored. A repair that
 would make a simple 2D outline self-intersect is refused (the next best fill is tried, and a
-corrupted region is then kept). The validated error is reported: a sample whose missing part
-the group predicts no better than a smooth fill is flagged as not reliably restored.
+corrupted region is then kept). A region that no other sample of the group holds as a trusted
+measurement (nothing to validate a fill on) gets the smooth fill: the group's estimate there is
+a guess, and a guess is not exported as a restoration. The validated error is reported: a
+sample whose missing part the group predicts no better than a smooth fill, or could not be
+validated on, is flagged as not reliably restored.
 """
 
 from __future__ import annotations
@@ -296,7 +299,7 @@ def repair_samples(
             order = sorted(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
                 key=errors.get,
-            ) or ["group"]
+            ) or ["smooth"]  # nothing to validate a group fill on: no invention
             if np.isfinite(ring_typical) and not ring_error <= ring_factor * ring_typical:
                 # This sample's correspondence around the region is doubtful: its measured
                 # points are kept, its missing ones filled smoothly from everything else, and
