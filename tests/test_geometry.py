@@ -143,3 +143,18 @@ def test_harmonic_extension_leaves_an_unreachable_piece_at_zero():
     assert unanchored_nodes(graph, known).tolist() == [False, False, False, True, True]
     values = np.array([[0.0], [7.0], [4.0], [7.0], [7.0]])
     assert harmonic_extension(values, known, graph).ravel().tolist() == [0, 2, 4, 0, 0]
+
+
+def test_symmetric_distance_of_one_outline_does_not_depend_on_its_vertex_density():
+    """A 100-vertex outline and the same polyline with 1,100 vertices are the same curve: the
+    distance is far below the coarse polyline's spacing (sampling by segment count alone
+    left about 0.2 % of the radius here, the size of an intact contour's allowed error)."""
+    from intrashape.evaluate import symmetric_distance
+    from intrashape.geometry.curves import resample_contour
+
+    t = np.linspace(0, 2 * np.pi, 100, endpoint=False)
+    coarse = np.column_stack([2.0 * np.cos(t), np.sin(t)])
+    fine = resample_contour(coarse, 1100)
+    assert symmetric_distance(fine, None, coarse, None) < 1e-3  # was 3.5e-3
+    # a real difference is still seen: the same outline 1 % larger
+    assert symmetric_distance(1.01 * fine, None, coarse, None) > 5e-3

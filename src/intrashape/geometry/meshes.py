@@ -186,6 +186,10 @@ def crop_mesh(points, faces, keep):
     return points[keep], new_index[kept_faces]
 
 
+#: Samples along a closed 2D outline in :func:`densify_surface` (at least).
+CONTOUR_SAMPLES = 4000
+
+
 def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivisions: int = 4):
     """Dense points on a mesh surface (or along a closed contour) for distance queries.
 
@@ -195,9 +199,10 @@ def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivision
     faces : (n_faces, 3) int array or None
         With triangles, each is covered by a regular barycentric grid of ``subdivisions``
         steps per edge; a 2D shape (no faces) is treated as a closed polyline and each segment
-        is split into ``subdivisions`` steps, except gaps
-        (:func:`intrashape.geometry.curves.contour_gaps`), which stay empty; a point cloud is
-        returned as is.
+        is split into at least ``subdivisions`` steps of at most 1/:data:`CONTOUR_SAMPLES` of
+        the outline's length (so the sampling does not depend on the polyline's own vertex
+        density), except gaps (:func:`intrashape.geometry.curves.contour_gaps`), which keep
+        only their start point; a point cloud is returned as is.
     subdivisions : int
 
     Returns
@@ -213,10 +218,16 @@ def densify_surface(points: np.ndarray, faces: np.ndarray | None, *, subdivision
         return np.einsum("bk,fkd->fbd", bary, tri).reshape(-1, points.shape[1])
     if points.shape[1] == 2:
         nxt = np.roll(points, -1, axis=0)
-        t = np.arange(s)[:, None, None] / s
-        dense = (1 - t) * points + t * nxt  # (s, n, 2): step k of segment i
         gap = contour_gaps(points)
-        return np.concatenate([dense[:, ~gap].reshape(-1, 2), points[gap]])
+        seg = np.linalg.norm(nxt - points, axis=1)
+        # steps of at most 1/4000 of the real outline's length, so that two samplings of the
+        # same polyline at different densities are the same curve to a distance query
+        h = max(float(seg[~gap].sum()), 1e-300) / CONTOUR_SAMPLES
+        steps = np.maximum(s, np.ceil(seg / h).astype(int))
+        steps[gap] = 1
+        owner = np.repeat(np.arange(len(points)), steps)
+        t = (np.arange(len(owner)) - np.repeat(np.cumsum(steps) - steps, steps)) / steps[owner]
+        return points[owner] + t[:, None] * (nxt[owner] - points[owner])
     return points
 
 
