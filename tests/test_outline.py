@@ -215,3 +215,48 @@ def test_polygon_predicates():
     assert segments_cross(
         np.array([[0, 0]]), np.array([[1, 1]]), np.array([[0, 1]]), np.array([[1, 0]])
     ).tolist() == [True]
+
+
+def test_kept_stretches_are_exported_along_the_measured_outline():
+    """A template row every 1/10 of the lobed outline skips its fingers' tips; joined along
+    the measured outline the export keeps every measured vertex, in order, as a simple polygon.
+    """
+    from intrashape.geometry.curves import insert_measured_arcs, signed_area
+
+    outline = lobed(600)
+    rows = outline[::10]  # row k sits on the outline: a kept measurement
+    kept = np.ones(len(rows), bool)
+    chords = rows.copy()
+    joined = insert_measured_arcs(rows, kept, outline)
+    assert len(joined) == len(outline) and np.allclose(joined, outline)
+    assert abs(signed_area(chords)) < 0.97 * abs(signed_area(outline))  # chords cut the tips
+    # travelled the other way round (a mirrored match), the same vertices come back reversed
+    back = insert_measured_arcs(rows[::-1], kept, outline)
+    index = np.argmin(np.linalg.norm(back[:, None] - outline[None], axis=2), axis=1)
+    assert len(back) == len(outline) and np.all(np.diff(index) % len(outline) == len(outline) - 1)
+    # a repaired row is not joined to its neighbours: its stretch is left to the fill
+    kept[5] = False
+    partial = insert_measured_arcs(rows, kept, outline)
+    assert len(partial) == len(outline) - 2 * 9
+    assert is_simple_polygon(partial)
+    # rows that do not follow each other along the outline are never joined by a long arc
+    jumbled = rows[[0, 30, 1, 31]]
+    assert len(insert_measured_arcs(jumbled, np.ones(4, bool), outline)) == 4
+
+
+def test_a_gap_only_interpolated_is_closed_by_its_own_chord():
+    """Rows smoothly interpolated across a gap are replaced by the measured outline between
+    the kept rows around it: the stretches up to the gap's ends stay, the gap keeps its chord."""
+    from intrashape.geometry.curves import insert_measured_arcs
+
+    full = lobed(600)
+    outline = np.delete(full, np.arange(100, 160), axis=0)  # a missing arc: one long segment
+    rows = full[::10].copy()
+    kept = np.ones(len(rows), bool)
+    kept[9:17] = False  # rows 9..16 lie in or near the gap (arc 90..160): not measured there
+    rows[9:17] = np.linspace(rows[8], rows[17], 10)[1:-1]  # a smooth (straight) fill
+    without = insert_measured_arcs(rows, kept, outline)
+    assert len(without) < len(outline)  # the fill's rows cut across the measured 81..99
+    joined = insert_measured_arcs(rows, kept, outline, bridged=~kept)
+    assert len(joined) == len(outline) and np.allclose(joined, outline)
+    assert is_simple_polygon(joined)
