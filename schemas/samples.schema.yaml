@@ -14,7 +14,10 @@ properties:
     description: Shape file, relative to the sheet's folder or absolute.
   group:
     type: string
-    description: A unit the sample belongs to (e.g. a Bayon face tower).
+    pattern: "^[A-Za-z0-9_.-]*$"
+    description: >-
+      A unit the sample belongs to (e.g. a Bayon face tower); with this column the `groups`
+      stage runs (Sec. 4.2.2). Empty: a group of one, named by the sample id.
   x:
     type: number
     description: Position of the group or sample on a site plan.

@@ -271,3 +271,37 @@ class SampleSheet:
         if name not in self.table.columns:
             return np.array([""] * len(self.table))
         return self.table[name].fillna("").astype(str).to_numpy()
+
+    @property
+    def has_groups(self) -> bool:
+        """Whether the sheet has a ``group`` column (the groups stage then runs)."""
+        return "group" in self.table.columns
+
+    def groups(self) -> dict[str, str]:
+        """Sample -> group; a sample with an empty ``group`` is a group of one, named by its id."""
+        return {s: g or s for s, g in zip(self.ids, self.column("group"), strict=True)}
+
+    def group_positions(self) -> dict[str, tuple[float, float]]:
+        """Group -> its (x, y) on the plan, NaN where the sheet gives none.
+
+        Raises
+        ------
+        SheetError
+            If two samples of one group give different positions.
+        """
+        out: dict[str, tuple[float, float]] = {}
+        xs = self.table["x"] if "x" in self.table.columns else [np.nan] * len(self.table)
+        ys = self.table["y"] if "y" in self.table.columns else [np.nan] * len(self.table)
+        for (sample, group), x, y in zip(self.groups().items(), xs, ys, strict=True):
+            xy = (float(x), float(y))
+            if any(np.isnan(xy)):
+                out.setdefault(group, (np.nan, np.nan))
+                continue
+            old = out.get(group)
+            if old is not None and not any(np.isnan(old)) and old != xy:
+                raise SheetError(
+                    f"sample sheet: sample {sample} puts group {group} at {xy}, another of its "
+                    f"samples at {old}; give one position per group"
+                )
+            out[group] = xy
+        return out
