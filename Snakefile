@@ -17,6 +17,7 @@ include: "rules/export.smk"
 include: "rules/figures.smk"
 include: "rules/verify.smk"
 include: "rules/compare.smk"
+include: "rules/groups.smk"
 
 
 rule all:

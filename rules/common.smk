@@ -148,6 +148,10 @@ def template_normalized(wildcards):
     return f"results/normalized/{template_id()}.npz"
 
 
+def template_original(wildcards):
+    return SHEET.original_path(template_id())
+
+
 def landmark_files(wildcards):
     """The sample's and the template's landmark files, when MLS can use both."""
     if METHOD != "mls":
@@ -208,6 +212,7 @@ def all_targets(wildcards):
     if SHEET.damaged:
         targets.append("results/evaluation/restoration_error.tsv")
     targets += COMPARE_OUTPUTS
+    targets += GROUPS_OUTPUTS
     return targets
 
 
@@ -218,6 +223,48 @@ COMPARE_OUTPUTS = [
     f"results/figures/compare/{name}.png"
     for name in ("distance", "embedding", "filter", "biclusters", "regions")
 ]
+
+
+# The groups stage (Sec. 4.2.2) runs when the sheet has a `group` column.
+GROUP_NAMES = list(dict.fromkeys(SHEET.groups().values())) if SHEET.has_groups else []
+REPRESENTATIVES = expand(
+    "results/groups/representatives/{group}.{fmt}",
+    group=GROUP_NAMES,
+    fmt=RESTORED_FORMATS,
+)
+# the site map (Fig. 17) needs the sheet's x and y columns
+PLACED = {"x", "y"} <= set(SHEET.table.columns)
+GROUPS_FIGURES = [
+    f"results/figures/groups/{name}.png"
+    for name in ("members", "dendrogram") + (("sitemap",) if PLACED else ())
+]
+GROUPS_OUTPUTS = (
+    [f"results/groups/{name}.tsv" for name in ("clusters", "summary", "evaluation")]
+    + REPRESENTATIVES
+    + GROUPS_FIGURES
+    if SHEET.has_groups
+    else []
+)
+
+
+def groups_settings():
+    """The `groups` section as keyword arguments of intrashape.stages.groups.analyse_groups."""
+    cfg = config["groups"]
+    return {
+        "groups": SHEET.groups(),
+        "positions": SHEET.group_positions(),
+        "c": cfg["c"],
+        "weight": cfg["weight"],
+        "min_pool": cfg["min_pool"],
+        "linkage": cfg["linkage"],
+        "n_clusters": cfg["n_clusters"],
+        "height": cfg["height"],
+        "outlier_z": cfg["outlier_z"],
+        "n_permutations": cfg["permutations"],
+        "tol": config["restore"]["tol"],
+        "max_iter": config["restore"]["max_iter"],
+        "seed": config["seed"],
+    }
 
 
 def compare_settings():
@@ -243,8 +290,9 @@ def compare_settings():
 def paper_figures(wildcards):
     """Every figure after the paper that the bundled data can make (target `paper`).
 
-    Figs. 7-9 (verification), 11-14 (dendrogram, clusters and restorations), 18 (distance
-    matrix), 19/24 (identifiable regions) and 23 (the RPCA filter).
+    Figs. 7-9 (verification), 11-14 (dendrogram, clusters and restorations), 15-17 (groups,
+    with a `group` column), 18 (distance matrix), 19/24 (identifiable regions) and 23 (the
+    RPCA filter).
     """
     verify = [
         f"results/verify/{variant}/{name}.png"
@@ -257,6 +305,7 @@ def paper_figures(wildcards):
         + ["results/figures/dendrogram.png"]
         + cluster_figures(wildcards)
         + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]
+        + (GROUPS_FIGURES if SHEET.has_groups else [])
     )
 
 
@@ -272,7 +321,9 @@ BASE_MB = 350
 def template_points(res):
     """resolution.low / .high as a number: `auto` resolves per template at run time, so a
     request takes its upper bound over templates (stages.template.auto_resolutions)."""
-    low, high = auto_resolutions(DIM, config["resolution"]["low"], config["resolution"]["high"])
+    low, high = auto_resolutions(
+        DIM, config["resolution"]["low"], config["resolution"]["high"]
+    )
     return {"low": low, "high": high}[res]
 
 

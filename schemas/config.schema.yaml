@@ -475,3 +475,74 @@ properties:
               ... and it must have at least this many template points (one or two points are a
               correspondence glitch or a fragment of the `components` split).
             default: 3
+  groups:
+    type: object
+    description: >-
+      Group ("tower") analysis (Sec. 4.2.2, the `groups` rule), run when the sample sheet has
+      a `group` column: restoration within each group, representatives, clusters of groups,
+      outliers and the site map (Figs. 15-17).
+    additionalProperties: false
+    default: {}
+    properties:
+      c:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          c of lambda = c / sqrt(max(m, n)) of the restoration within each group's pool (and of
+          the whole-set restoration it is compared with in results/groups/evaluation.tsv).
+          Default 2: on the towers demo c = 1, 1.5, 2, 3 gave hole errors of 3.84, 2.17, 1.86
+          and 2.14 mm within groups (README, "Towers demo").
+        default: 2.0
+      weight:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          Weight of the group's own samples in its pool relative to a borrowed sample (columns
+          scaled by its square root, as a weighted PCA weighs a sample). Default 1: on the
+          towers demo (estimated correspondences) weights 2 and 4 made the hole errors worse
+          (2.25 and 2.74 mm against 1.86 mm at c = 2); with exact correspondences and c = 1,
+          weight 4 helps (tests/test_groups.py).
+        default: 1.0
+      min_pool:
+        type: integer
+        minimum: 4
+        description: >-
+          Usable samples a group is restored from: its own, then the samples of the nearest
+          groups (by the distance of their means after the rough restoration of all samples),
+          whole groups at a time, until the pool holds this many (at most the usable samples).
+          A group of one keeps its shape.
+        default: 12
+      linkage:
+        type: string
+        enum: [average, complete, single, ward, weighted]
+        description: Linkage of the dendrogram of the group representatives (Fig. 16).
+        default: average
+      n_clusters:
+        type: [integer, "null"]
+        minimum: 1
+        description: >-
+          Cut the representatives' dendrogram (outliers left out) into this many clusters (at
+          most the number of inlier groups; used when `height` is null).
+        default: 3
+      height:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          Cut it at this RMS distance between representatives instead, in the input units (mm
+          for the faces); overrides n_clusters.
+        default: null
+      outlier_z:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          A group is an outlier (no cluster) when its representative's distance to the nearest
+          other one exceeds the median of these nearest-neighbour distances by this many robust
+          standard deviations (1.4826 x MAD); null: no outliers.
+        default: 3.5
+      permutations:
+        type: integer
+        minimum: 1
+        description: >-
+          Seeded random relabellings (group sizes kept) of the permutation test of the
+          within-group against the between-group spread (results/groups/summary.tsv).
+        default: 9999

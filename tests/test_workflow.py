@@ -48,14 +48,18 @@ def grey(path):
         return np.array(image.convert("L"))
 
 
-def write_scenario(workdir, rows, config, labels=None):
+def write_scenario(workdir, rows, config, labels=None, columns=None):
+    """Sheet and config in ``workdir``; ``columns``: more sheet columns, name -> {sample: value}."""
     workdir.mkdir(parents=True, exist_ok=True)
     sheet = workdir / "samples.tsv"
-    if labels is None:
-        sheet.write_text("sample\tpath\n" + "".join(f"{s}\t{p}\n" for s, p in rows))
-    else:
-        lines = "".join(f"{s}\t{p}\t{labels[s]}\n" for s, p in rows)
-        sheet.write_text("sample\tpath\tlabel\n" + lines)
+    columns = dict(columns or {})
+    if labels is not None:
+        columns = {"label": labels, **columns}
+    header = "\t".join(["sample", "path", *columns])
+    lines = "".join(
+        "\t".join([s, str(p), *(str(c[s]) for c in columns.values())]) + "\n" for s, p in rows
+    )
+    sheet.write_text(header + "\n" + lines)
     (workdir / "config.yaml").write_text(f"samples: {sheet}\n{config}")
     return sheet
 
@@ -314,11 +318,22 @@ damage: {samples: [f36], fraction: 0.15, mode: cut}
 """
 
 
+# Groups of the 3D run (Sec. 4.2.2): one of one sample (it keeps its shape), two of more.
+FACE_GROUPS = {"f18": "G1", "f26": "G2", "f36": "G2", "f46": "G2", "f56": "G3", "f66": "G3"}
+GROUP_XY = {"G1": (0, 10), "G2": (-5, 0), "G3": (5, 0)}
+
+
 def test_3d_faces_run_restores_damaged_face(tmp_path):
     rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
-    write_scenario(tmp_path, rows, FACES_CONFIG)
+    columns = {
+        "group": FACE_GROUPS,
+        "x": {s: GROUP_XY[g][0] for s, g in FACE_GROUPS.items()},
+        "y": {s: GROUP_XY[g][1] for s, g in FACE_GROUPS.items()},
+    }
+    write_scenario(tmp_path, rows, FACES_CONFIG + "groups: {n_clusters: 2}\n", columns=columns)
     snakemake(tmp_path)
     res = tmp_path / "results"
+    check_groups_outputs(res)
     mesh = read_shape(res / "restored" / "f36.ply")
     assert mesh.kind == "mesh" and len(mesh.points) > 800
     assert mesh.faces.max() < len(mesh.points)
@@ -331,6 +346,48 @@ def test_3d_faces_run_restores_damaged_face(tmp_path):
     original = read_shape(FACES / "f36.ply").points
     assert np.abs(mesh.points.mean(0) - original.mean(0)).max() < 10
     assert row["after_all"] < 2.0  # mm, on faces about 170 x 224 mm
+
+
+def check_groups_outputs(res):
+    """The groups stage's outputs of the 3D faces run (groups G1 of one, G2 of 3, G3 of 2)."""
+    groups = res / "groups"
+    table = pd.read_csv(groups / "clusters.tsv", sep="\t", keep_default_na=False)
+    assert list(table.columns) == [
+        "group",
+        "cluster",
+        "outlier",
+        "x",
+        "y",
+        "n_samples",
+        "n_damaged",
+    ]
+    table = table.set_index("group")
+    assert table["n_samples"].to_dict() == {"G1": 1, "G2": 3, "G3": 2}
+    assert table["n_damaged"].to_dict() == {"G1": 0, "G2": 1, "G3": 0}  # f36 is in G2
+    assert table.loc["G1", ["x", "y"]].tolist() == [0, 10]
+    assert set(table["outlier"]) <= {"true", "false"}
+    outlier = table["outlier"] == "true"
+    assert (table.loc[outlier, "cluster"] == "").all()
+    assert set(table.loc[~outlier, "cluster"].astype(int)) <= {1, 2}
+    for group in ("G1", "G2", "G3"):
+        rep = read_shape(groups / "representatives" / f"{group}.ply")
+        assert rep.kind == "mesh" and len(rep.points) == 900 and rep.faces.max() < 900
+    # a group of one keeps its shape: G1's representative is f18 as measured, in mm
+    f18 = read_shape(FACES / "f18.ply").points
+    g1 = read_shape(groups / "representatives" / "G1.ply").points
+    assert np.abs(g1.mean(0) - f18.mean(0)).max() < 10 and 150 < np.ptp(g1[:, 0]) < 200
+    summary = pd.read_csv(groups / "summary.tsv", sep="\t").set_index("statistic")
+    assert 0 < summary.loc["permutation_p_value", "value"] <= 1
+    assert summary.loc["within_group_spread", "unit"] == "mm RMS"
+    assert summary.loc["within_group_spread", "value"] > 0
+    evaluation = pd.read_csv(groups / "evaluation.tsv", sep="\t").set_index("sample")
+    row = evaluation.loc["f36"]
+    assert row["group"] == "G2"
+    for restored in ("workflow", "whole_set", "within_group"):
+        assert row[f"{restored}_after_missing"] < 0.5 * row["before_missing"]
+    for fig in ("members", "dendrogram", "sitemap"):
+        img = grey(res / "figures" / "groups" / f"{fig}.png")
+        assert img.shape[1] > 300 and img.std() > 5
 
 
 def test_flagged_sample_is_named_and_the_run_goes_on(tmp_path):

@@ -20,6 +20,8 @@ record                written by rule      holds
 ``ClusterRecord``     ``cluster``          clusters, dendrogram and refinement groups
 ``RefinementRecord``  ``refine``           one cluster's restoration at high resolution
 ``RestoredRecord``    ``export``           a restored sample in its input coordinates
+``GroupsRecord``      ``groups``           restoration within groups, representatives,
+                                           clusters of groups and outliers (Sec. 4.2.2)
 ====================  ===================  ===================================================
 
 The files' paths are the rules' business (``rules/``; listed in ``docs/ARCHITECTURE.md``).
@@ -51,6 +53,7 @@ __all__ = [
     "ClusterRecord",
     "ComparisonRecord",
     "DamageRecord",
+    "GroupsRecord",
     "MatchRecord",
     "MatrixRecord",
     "NormalizedShape",
@@ -468,3 +471,42 @@ class ComparisonRecord(Artifact):
     def region_samples(self, region: int) -> list[str]:
         """Samples in which ``region`` is distinctive."""
         return self.region_sample[self.region_of_sample == region].tolist()
+
+
+@dataclass(frozen=True, kw_only=True)
+class GroupsRecord(Artifact):
+    """The group ("tower") analysis (Sec. 4.2.2), in template order, for its figures.
+
+    Per sample (``sample_ids``, sheet order): its ``groups`` entry, the within-group
+    restoration ``shapes`` (N, M, dim) and the ``measured`` shapes (D, null points
+    substituted) in the template frame, which points were ``observed`` (N, M), ``damaged``.
+    Per group (``group_names``, first appearance order): the representative ``reps``
+    (G, M, dim, template frame), cluster ``labels`` (0 for an outlier), ``outlier``, the plan
+    position ``x``/``y`` (NaN if the sheet has none), ``n_samples``, ``n_damaged``; the RMS
+    distances between representatives ``distances`` (G, G) and their dendrogram ``linkage``
+    (mm: template units x ``scale``), the outlier test's ``nearest`` distances and
+    ``outlier_threshold``, the inliers' ``cut_height``. ``scale``: the template's RMS radius
+    in input units; ``faces``: the template's high-resolution triangles (3D meshes).
+    """
+
+    sample_ids: np.ndarray = spec("U", 1)
+    groups: np.ndarray = spec("U", 1)
+    shapes: np.ndarray = spec("f", 3)
+    measured: np.ndarray = spec("f", 3)
+    observed: np.ndarray = spec("b", 2)
+    damaged: np.ndarray = spec("b", 1)
+    group_names: np.ndarray = spec("U", 1)
+    reps: np.ndarray = spec("f", 3)
+    labels: np.ndarray = spec("i", 1)
+    outlier: np.ndarray = spec("b", 1)
+    x: np.ndarray = spec("f", 1)
+    y: np.ndarray = spec("f", 1)
+    n_samples: np.ndarray = spec("i", 1)
+    n_damaged: np.ndarray = spec("i", 1)
+    distances: np.ndarray = spec("f", 2)
+    linkage: np.ndarray = spec("f", 2)
+    nearest: np.ndarray = spec("f", 1)
+    outlier_threshold: float = spec("f")
+    cut_height: float = spec("f")
+    scale: float = spec("f")
+    faces: np.ndarray | None = spec("i", 2, optional=True)
