@@ -537,7 +537,8 @@ properties:
         description: >-
           A group is an outlier (no cluster) when its representative's distance to the nearest
           other one exceeds the median of these nearest-neighbour distances by this many robust
-          standard deviations (1.4826 x MAD); null: no outliers.
+          standard deviations (1.4826 x MAD); none with fewer than 5 groups or a MAD of 0;
+          null: no outliers.
         default: 3.5
       permutations:
         type: integer

@@ -62,9 +62,15 @@ def test_planted_outlier_group_is_flagged_and_no_other(towers):
     assert not rest.outlier.any()
 
 
-def test_nearest_neighbour_outliers_needs_three_items():
-    out = nearest_neighbour_outliers(np.array([[0.0, 5.0], [5.0, 0.0]]))
+def test_nearest_neighbour_outliers_need_five_items_and_a_spread():
+    points = np.array([0.0, 1.0, 10.0])  # 3 items: the MAD of (1, 1, 9) is 0
+    D = np.abs(points[:, None] - points[None])
+    out = nearest_neighbour_outliers(D)
     assert not out.outlier.any() and out.threshold == np.inf
+    np.testing.assert_allclose(out.nearest, [1, 1, 9])
+    points = np.array([0.0, 1.0, 2.2, 3.5, 4.6, 30.0])  # nearest: 1, 1, 1.2, 1.1, 1.1, 25.4
+    D = np.abs(points[:, None] - points[None])
+    assert nearest_neighbour_outliers(D).outlier.tolist() == [False] * 5 + [True]
 
 
 def _damage(points, seed, share=0.15):
@@ -91,7 +97,7 @@ def _hole_error(A, points, observed, damaged):
     )
 
 
-def test_within_group_restoration_beats_the_whole_set(towers):
+def test_within_group_restoration_beats_the_whole_set_when_rank_limited(towers):
     points, groups, _ = towers
     D, Omega, observed, damaged = _damage(points, seed=0)
     names, index = group_index(groups)
@@ -109,7 +115,8 @@ def test_within_group_restoration_beats_the_whole_set(towers):
     e_whole = _hole_error(whole, points, observed, damaged)
     e_within = _hole_error(within, points, observed, damaged)
     before = _hole_error(D, points, observed, damaged)  # the holes at 0: the input's error
-    # measured: 0.430 mm from the whole set, 0.343 mm within groups (holes: 15 % of a face)
+    # measured: 0.430 mm from the whole set, 0.343 mm within groups (holes: 15 % of a face);
+    # at c >= 2 both reach about 0.17 mm and within groups is no better (README, towers demo)
     assert e_within < 0.85 * e_whole < 0.01 * before
     assert e_within < 0.4  # mm
 

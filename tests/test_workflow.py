@@ -77,11 +77,17 @@ damage: {samples: [b3], fraction: 0.12, mode: cut}
 POSE = {f"b{k}": "closed" if k in (2, 6) else "open" for k in range(1, 8)}
 
 
+# Groups without positions (no site map): the 2D representatives are contours and silhouettes.
+BUTTERFLY_GROUPS = {f"b{k}": g for k, g in zip(range(1, 8), "AABACCB", strict=True)}
+
+
 @pytest.fixture(scope="module")
 def butterfly_run(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("butterflies")
     rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 8)]
-    write_scenario(workdir, rows, BUTTERFLY_CONFIG, labels=POSE)
+    write_scenario(
+        workdir, rows, BUTTERFLY_CONFIG, labels=POSE, columns={"group": BUTTERFLY_GROUPS}
+    )
     snakemake(workdir)
     return workdir, rows
 
@@ -149,6 +155,32 @@ def test_2d_run_compares_the_restored_shapes(butterfly_run):
     assert set(regions["region"]) == set(region_samples["region"])
     for fig in ["distance", "embedding", "filter", "biclusters", "regions"]:
         img = grey(workdir / "results" / "figures" / "compare" / f"{fig}.png")
+        assert img.shape[1] > 300 and img.std() > 5
+
+
+def test_2d_run_writes_the_groups_outputs(butterfly_run):
+    workdir, rows = butterfly_run
+    res = workdir / "results"
+    table = pd.read_csv(res / "groups" / "clusters.tsv", sep="\t", dtype=str, keep_default_na=False)
+    assert table["group"].tolist() == ["A", "B", "C"]
+    assert table["n_samples"].tolist() == ["3", "2", "2"]
+    assert table["n_damaged"].tolist() == ["1", "0", "0"]  # b3
+    assert (table["x"] == "").all()  # the sheet has no positions
+    choice = pd.read_csv(res / "template" / "choice.tsv", sep="\t", dtype={"sample": str})
+    template = choice.set_index("sample")["chosen"].idxmax()
+    size = grey(dict(rows)[template]).shape  # representatives drawn at the template's size
+    for group in ("A", "B", "C"):
+        contour = read_shape(res / "groups" / "representatives" / f"{group}.csv")
+        assert contour.points.shape == (160, 2)
+        image = grey(res / "groups" / "representatives" / f"{group}.png")
+        assert image.shape == size and (image > 0).mean() > 0.05
+    # the representative of A is the mean of its members' restorations, in template order
+    record = np.load(res / "groups" / "groups.npz", allow_pickle=False)
+    members = record["groups"] == "A"
+    np.testing.assert_allclose(record["reps"][0], record["shapes"][members].mean(axis=0))
+    assert not (res / "figures" / "groups" / "sitemap.png").exists()
+    for fig in ("members", "dendrogram"):
+        img = grey(res / "figures" / "groups" / f"{fig}.png")
         assert img.shape[1] > 300 and img.std() > 5
 
 
@@ -330,7 +362,9 @@ def test_3d_faces_run_restores_damaged_face(tmp_path):
         "x": {s: GROUP_XY[g][0] for s, g in FACE_GROUPS.items()},
         "y": {s: GROUP_XY[g][1] for s, g in FACE_GROUPS.items()},
     }
-    write_scenario(tmp_path, rows, FACES_CONFIG + "groups: {n_clusters: 2}\n", columns=columns)
+    write_scenario(
+        tmp_path, rows, FACES_CONFIG + "groups: {n_clusters: 2, min_pool: 4}\n", columns=columns
+    )
     snakemake(tmp_path)
     res = tmp_path / "results"
     check_groups_outputs(res)
@@ -351,7 +385,7 @@ def test_3d_faces_run_restores_damaged_face(tmp_path):
 def check_groups_outputs(res):
     """The groups stage's outputs of the 3D faces run (groups G1 of one, G2 of 3, G3 of 2)."""
     groups = res / "groups"
-    table = pd.read_csv(groups / "clusters.tsv", sep="\t", keep_default_na=False)
+    table = pd.read_csv(groups / "clusters.tsv", sep="\t", dtype=str, keep_default_na=False)
     assert list(table.columns) == [
         "group",
         "cluster",
@@ -362,16 +396,18 @@ def check_groups_outputs(res):
         "n_damaged",
     ]
     table = table.set_index("group")
-    assert table["n_samples"].to_dict() == {"G1": 1, "G2": 3, "G3": 2}
-    assert table["n_damaged"].to_dict() == {"G1": 0, "G2": 1, "G3": 0}  # f36 is in G2
-    assert table.loc["G1", ["x", "y"]].tolist() == [0, 10]
+    assert table["n_samples"].to_dict() == {"G1": "1", "G2": "3", "G3": "2"}
+    assert table["n_damaged"].to_dict() == {"G1": "0", "G2": "1", "G3": "0"}  # f36 is in G2
+    assert table.loc["G1", ["x", "y"]].astype(float).tolist() == [0, 10]
     assert set(table["outlier"]) <= {"true", "false"}
     outlier = table["outlier"] == "true"
     assert (table.loc[outlier, "cluster"] == "").all()
     assert set(table.loc[~outlier, "cluster"].astype(int)) <= {1, 2}
+    restored = read_shape(res / "restored" / "f36.ply")
     for group in ("G1", "G2", "G3"):
         rep = read_shape(groups / "representatives" / f"{group}.ply")
-        assert rep.kind == "mesh" and len(rep.points) == 900 and rep.faces.max() < 900
+        assert rep.kind == "mesh" and rep.points.shape == restored.points.shape  # template order
+        np.testing.assert_array_equal(rep.faces, restored.faces)
     # a group of one keeps its shape: G1's representative is f18 as measured, in mm
     f18 = read_shape(FACES / "f18.ply").points
     g1 = read_shape(groups / "representatives" / "G1.ply").points

@@ -55,6 +55,8 @@ __all__ = [
 OUTLIER_Z = 3.5
 #: Consistency constant of the MAD for a normal distribution.
 MAD_SCALE = 1.4826
+#: Fewest items among which an outlier is sought (see :func:`nearest_neighbour_outliers`).
+MIN_OUTLIER_ITEMS = 5
 
 
 def group_index(groups) -> tuple[list[str], np.ndarray]:
@@ -211,7 +213,7 @@ class Outliers:
     nearest : (n,) float array
         Each item's distance to its nearest other item.
     threshold : float
-        ``median(nearest) + z * 1.4826 * MAD(nearest)``; inf with fewer than 3 items.
+        ``median(nearest) + z * 1.4826 * MAD(nearest)``; inf when no outlier can be judged.
     """
 
     outlier: np.ndarray
@@ -240,18 +242,20 @@ def nearest_neighbour_outliers(distances: np.ndarray, *, z: float = OUTLIER_Z) -
     a near neighbour in it whatever the distances between clusters, so ``d_i`` measures only
     how isolated item i is. It is an outlier when ``d_i > median(d) + z * 1.4826 * MAD(d)``
     (median and MAD resist the outliers themselves; 1.4826 makes the MAD a standard
-    deviation for normal data). With fewer than 3 items no item is one.
+    deviation for normal data). Two mutual nearest neighbours share their distance, so with
+    few items the MAD is often 0 (with 3 items always, and the farthest item would always be an
+    outlier): with fewer than :data:`MIN_OUTLIER_ITEMS` items, or a MAD of 0, no item is one.
     """
     D = np.asarray(distances, dtype=float)
     if D.ndim != 2 or D.shape[0] != D.shape[1]:
         raise ValueError(f"distances must be a square matrix, got shape {D.shape}")
     check_positive(z, "z")
     n = len(D)
-    if n < 3:
-        return Outliers(np.zeros(n, bool), np.full(n, np.inf), float("inf"))
-    nearest = np.min(D + np.diag(np.full(n, np.inf)), axis=1)
-    median = float(np.median(nearest))
-    mad = float(np.median(np.abs(nearest - median)))
+    nearest = np.min(D + np.diag(np.full(n, np.inf)), axis=1) if n > 1 else np.full(n, np.inf)
+    median = float(np.median(nearest)) if n else 0.0
+    mad = float(np.median(np.abs(nearest - median))) if n else 0.0
+    if n < MIN_OUTLIER_ITEMS or not mad > 0:
+        return Outliers(np.zeros(n, bool), nearest, float("inf"))
     threshold = median + z * MAD_SCALE * mad
     return Outliers(nearest > threshold, nearest, float(threshold))
 
