@@ -164,7 +164,7 @@ def test_2d_run_writes_the_groups_outputs(butterfly_run):
     table = pd.read_csv(res / "groups" / "clusters.tsv", sep="\t", dtype=str, keep_default_na=False)
     assert table["group"].tolist() == ["A", "B", "C"]
     assert table["n_samples"].tolist() == ["3", "2", "2"]
-    assert table["n_damaged"].tolist() == ["1", "0", "0"]  # b3
+    assert table["n_damaged"].tolist() == ["0", "1", "0"]  # b3 is in B
     assert (table["x"] == "").all()  # the sheet has no positions
     choice = pd.read_csv(res / "template" / "choice.tsv", sep="\t", dtype={"sample": str})
     template = choice.set_index("sample")["chosen"].idxmax()
@@ -412,6 +412,12 @@ def check_groups_outputs(res):
     f18 = read_shape(FACES / "f18.ply").points
     g1 = read_shape(groups / "representatives" / "G1.ply").points
     assert np.abs(g1.mean(0) - f18.mean(0)).max() < 10 and 150 < np.ptp(g1[:, 0]) < 200
+    record = np.load(groups / "groups.npz", allow_pickle=False)
+    i = record["sample_ids"].tolist().index("f18")
+    np.testing.assert_array_equal(record["reps"][0], record["shapes"][i])
+    obs = record["observed"][i]
+    same = np.all(record["shapes"][i][obs] == record["measured"][i][obs], axis=1)
+    assert same.mean() > 0.9  # measured points kept (all but those that did not fit the set)
     summary = pd.read_csv(groups / "summary.tsv", sep="\t").set_index("statistic")
     assert 0 < summary.loc["permutation_p_value", "value"] <= 1
     assert summary.loc["within_group_spread", "unit"] == "mm RMS"

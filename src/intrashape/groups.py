@@ -18,7 +18,8 @@ samples), so the restoration here borrows samples from the nearest groups:
   sample, then the columns scaled back (column scaling keeps a column's shape, so the
   borrowed groups only supply rank);
 - **a group of one** keeps its shape, as in the paper ("the restoration step would be
-  skipped, keeping the original shape").
+  skipped, keeping the original shape"); the workflow (:mod:`intrashape.stages.groups`) fills
+  only its missing points, from the rough restoration of the whole set.
 
 References
 ----------

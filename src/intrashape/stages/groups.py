@@ -161,7 +161,9 @@ def analyse_groups(
         min_pool = usable
     graph = template.graph("high")
     pools = restoration_pools(rough.A, labels, dim=dim, usable=~flagged, min_pool=min_pool)
-    A = D.copy()  # a group of one keeps its (measured) shape
+    # a group of one keeps its measured shape; its missing points (null points, corruptions)
+    # come from the rough restoration of the whole set instead of the substituted positions
+    A = rough.A.copy()
     for name, pool in pools.items():
         own = np.flatnonzero(index == names.index(name))
         w = np.where(np.isin(pool, own), float(weight), 1.0)
@@ -191,8 +193,6 @@ def analyse_groups(
     for name in sorted(set(names) - set(pools)):
         log.info("group %s has one sample: its shape is kept (Sec. 4.2.2)", name)
     shapes = _merged(D, A, kept, dim, graph)
-    single = np.isin(index, [names.index(g) for g in set(names) - set(pools)])
-    shapes[single] = unstack(D, dim)[single]
     measured = unstack(D, dim)
     reps = representatives(shapes, labels)
     scale = float(template_normalized.rms_radius)
