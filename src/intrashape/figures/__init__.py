@@ -3,8 +3,9 @@
 ``engine`` draws shapes (meshes, clouds, contours, null points) and writes size-capped PNGs;
 one module per family of figures builds on it: ``clustering`` (dendrogram), ``restoration``
 (cluster galleries, summary, confidence), ``verification`` (error bars, overviews, the c
-study and curve) and ``comparison`` (distance matrix, embeddings, Alg. 3's matrices and
-regions). Every public name is importable from ``intrashape.figures``.
+study and curve), ``comparison`` (distance matrix, embeddings, Alg. 3's matrices and
+regions) and ``groups`` (members and representatives, dendrogram of groups, site map; Figs.
+15-17). Every public name is importable from ``intrashape.figures``.
 """
 
 from intrashape.figures.clustering import plot_dendrogram
@@ -16,6 +17,11 @@ from intrashape.figures.comparison import (
     plot_regions,
 )
 from intrashape.figures.engine import draw_shape
+from intrashape.figures.groups import (
+    plot_group_dendrogram,
+    plot_group_members,
+    plot_site_map,
+)
 from intrashape.figures.restoration import (
     plot_cluster_gallery,
     plot_confidence,
@@ -38,9 +44,12 @@ __all__ = [
     "plot_embeddings",
     "plot_error_curve",
     "plot_filter_effect",
+    "plot_group_dendrogram",
+    "plot_group_members",
     "plot_parameter_study",
     "plot_regions",
     "plot_restoration_summary",
+    "plot_site_map",
     "plot_verification_bars",
     "plot_verification_overview",
 ]
