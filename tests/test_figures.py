@@ -301,3 +301,45 @@ def test_draw_shape_y_down_for_2d():
     y0, y1 = ax.get_ylim()
     plt.close(fig)
     assert y0 > y1  # image coordinates: y axis inverted
+
+
+def test_group_figures(tmp_path, face):
+    """Figs. 15-17: members above representatives, dendrogram, site map (outlier in black)."""
+    points, faces = face
+    rng = np.random.default_rng(0)
+    groups = ["A", "A", "B", "B", "C"]
+    members = np.array([points + rng.normal(scale=0.005, size=points.shape) for _ in groups])
+    observed = np.ones(members.shape[:2], bool)
+    observed[0] = _hole(points, 0.5)  # a damaged member
+    reps = np.array([members[:2].mean(0), members[2:4].mean(0), members[4]])
+    labels = np.array([1, 2, 0])  # C is the outlier
+    assert figures.groups.cluster_colours(labels)[2] == "#000000"
+    _check_png(
+        figures.plot_group_members(
+            members,
+            observed,
+            groups,
+            reps,
+            ["A", "B", "C"],
+            labels,
+            tmp_path / "m.png",
+            faces=faces,
+            damaged=np.array([True, False, False, False, False]),
+        )
+    )
+    linkage = hierarchy.linkage(np.array([[0.0], [1.0], [9.0]]), "average")
+    _check_png(
+        figures.plot_group_dendrogram(
+            linkage,
+            ["A", "B", "C"],
+            labels,
+            tmp_path / "d.png",
+            cut_height=2.0,
+            outlier_threshold=5.0,
+        )
+    )
+    _check_png(
+        figures.plot_site_map(
+            [0, 10, np.nan], [0, 5, np.nan], ["A", "B", "C"], labels, tmp_path / "s.png"
+        )
+    )

@@ -6,12 +6,11 @@ map (Fig. 17).
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import to_hex
+from matplotlib.colors import to_hex, to_rgb
 from scipy.cluster.hierarchy import dendrogram
 
-from intrashape.figures.engine import _save, _shape_grid
+from intrashape.figures.engine import _save, _shape_grid, plt
 
 __all__ = ["cluster_colours", "plot_group_dendrogram", "plot_group_members", "plot_site_map"]
 
@@ -26,7 +25,7 @@ def cluster_colours(labels) -> list[str]:
 
 
 def _light(colour, amount=0.55):
-    rgb = np.array(plt.matplotlib.colors.to_rgb(colour))
+    rgb = np.array(to_rgb(colour))
     return tuple(rgb + (1 - rgb) * amount)
 
 
