@@ -171,6 +171,25 @@ def test_more_clusters_than_samples_is_refused(contour_sheet):
     check_settings(defaults(cluster__n_clusters=6, cluster__height=1.0), contour_sheet)
 
 
+def test_groups_settings_are_checked_against_the_sheets_groups(tmp_path):
+    rows = []
+    for k in range(5):
+        write_square(tmp_path / f"s{k}.csv", offset=k)
+        rows.append((f"s{k}", f"s{k}.csv", "A" if k < 3 else "B"))
+    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, rows, "sample\tpath\tgroup"))
+    check_settings(defaults(groups__n_clusters=2), sheet)
+    with pytest.raises(ConfigError, match="groups.n_clusters: 3 clusters asked of 2 groups"):
+        check_settings(defaults(groups__n_clusters=3), sheet)
+    with pytest.raises(ConfigError, match="groups.n_clusters: null and groups.height null"):
+        check_settings(defaults(groups__n_clusters=None), sheet)
+    check_settings(defaults(groups__n_clusters=None, groups__height=1.0), sheet)
+    with pytest.raises(ConfigError, match=r"config key groups: unknown key 'n_cluster'"):
+        check_config({"samples": "s.tsv", "groups": {"n_cluster": 2}}, SCHEMA)
+    one = write_sheet(tmp_path, [(r[0], r[1], "A") for r in rows], "sample\tpath\tgroup")
+    with pytest.raises(ConfigError, match="names 1 group"):
+        check_settings(defaults(), SampleSheet.from_tsv(one))
+
+
 def test_resolution_high_above_a_point_clouds_size_is_refused(tmp_path):
     rng = np.random.default_rng(0)
     rows = []

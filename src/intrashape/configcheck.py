@@ -105,7 +105,8 @@ def check_settings(config: Mapping, sheet) -> None:
         When ``resolution.low > resolution.high`` (both numbers); when ``cluster.n_clusters``
         exceeds the number of samples; when the group is of point clouds and a numeric
         ``resolution.high`` exceeds ``resolution.sample_max`` or the points of a sample that
-        may be the template.
+        may be the template; with a ``group`` column, when it names fewer than 2 groups or
+        ``groups.n_clusters`` exceeds them (or is null without ``groups.height``).
     """
     res, clus = config["resolution"], config["cluster"]
     numbers = all(isinstance(res[k], int) for k in ("low", "high"))  # not `auto`
@@ -127,6 +128,30 @@ def check_settings(config: Mapping, sheet) -> None:
             f"{MIN_GROUP}, the smallest group masked RPCA restores; set it to {MIN_GROUP} or more"
         )
     _check_cloud_resolution(config, sheet)
+    _check_groups(config.get("groups", {}), sheet)
+
+
+def _check_groups(groups, sheet) -> None:
+    """With a `group` column: at least 2 groups, and a cut the groups can give."""
+    if not sheet.has_groups:
+        return
+    n = len(set(sheet.groups().values()))
+    if n < 2:
+        raise ConfigError(
+            f"sample sheet: the group column names {n} group; the groups stage clusters groups "
+            f"and needs at least 2 (or drop the column)"
+        )
+    if groups.get("height") is None:
+        k = groups.get("n_clusters")
+        if k is None:
+            raise ConfigError(
+                "config key groups.n_clusters: null and groups.height null; give one of them"
+            )
+        if k > n:
+            raise ConfigError(
+                f"config key groups.n_clusters: {k} clusters asked of {n} groups; set it to at "
+                f"most {n} (or cut by groups.height)"
+            )
 
 
 def _check_cloud_resolution(config, sheet) -> None:
