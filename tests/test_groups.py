@@ -17,7 +17,6 @@ from intrashape.groups import (
     nearest_neighbour_outliers,
     representatives,
     restoration_pools,
-    restore_weighted,
     spread_test,
 )
 from intrashape.io import read_shape
@@ -111,7 +110,7 @@ def test_within_group_restoration_beats_the_whole_set_when_rank_limited(towers):
     for g, pool in pools.items():
         own = np.flatnonzero(index == names.index(g))
         w = np.where(np.isin(pool, own), 4.0, 1.0)
-        within[:, own] = restore_weighted(D[:, pool], Omega[:, pool], None, w, c=1.0).A[:, :4]
+        within[:, own] = restore_group(D[:, pool], Omega[:, pool], weights=w, c=1.0).A[:, :4]
     e_whole = _hole_error(whole, points, observed, damaged)
     e_within = _hole_error(within, points, observed, damaged)
     before = _hole_error(D, points, observed, damaged)  # the holes at 0: the input's error
@@ -121,14 +120,16 @@ def test_within_group_restoration_beats_the_whole_set_when_rank_limited(towers):
     assert e_within < 0.4  # mm
 
 
-def test_restore_weighted_with_unit_weights_is_restore_group(towers):
+def test_unit_weights_change_nothing_and_bad_weights_are_refused(towers):
     points, groups, _ = towers
     D, Omega, *_ = _damage(points[:8], seed=1)
     plain = restore_group(D, Omega, c=1.0)
-    weighted = restore_weighted(D, Omega, None, np.ones(8), c=1.0)
+    weighted = restore_group(D, Omega, weights=np.ones(8), c=1.0)
     np.testing.assert_allclose(weighted.A, plain.A)
+    heavier = restore_group(D, Omega, weights=np.r_[4.0, np.ones(7)], c=1.0)
+    assert not np.allclose(heavier.A, plain.A)  # the weight is used
     with pytest.raises(ValueError, match="positive"):
-        restore_weighted(D, Omega, None, np.r_[0.0, np.ones(7)])
+        restore_group(D, Omega, weights=np.r_[0.0, np.ones(7)])
 
 
 def test_pools_borrow_the_nearest_groups_and_skip_groups_of_one():

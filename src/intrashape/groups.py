@@ -13,10 +13,10 @@ samples), so the restoration here borrows samples from the nearest groups:
   groups in order of the distance between group means of a first restoration of everything
   (the rough restoration), whole groups at a time, until the pool holds ``min_pool`` usable
   samples;
-- **weights** (:func:`restore_weighted`): the own group's columns count ``weight`` times as
-  much as a borrowed one: masked RPCA of ``D diag(sqrt(w))``, as a weighted PCA weighs a
-  sample, then the columns scaled back (column scaling keeps a column's shape, so the
-  borrowed groups only supply rank);
+- **weights** (``weights`` of :func:`intrashape.restore.restore_group`): the own group's
+  columns may count ``weight`` times as much as a borrowed one: masked RPCA of
+  ``D diag(sqrt(w))``, as a weighted PCA weighs a sample, then the columns scaled back (column
+  scaling keeps a column's shape);
 - **a group of one** keeps its shape, as in the paper ("the restoration step would be
   skipped, keeping the original shape"); the workflow (:mod:`intrashape.stages.groups`) fills
   only its missing points, from the rough restoration of the whole set.
@@ -37,7 +37,7 @@ from scipy.spatial.distance import squareform
 from intrashape.cluster import cluster_shapes
 from intrashape.compare.distances import rms_distance_matrix
 from intrashape.matrix import unstack
-from intrashape.restore import MIN_GROUP, GroupRestoration, restore_group
+from intrashape.restore import MIN_GROUP
 from intrashape.validate import check_int, check_positive
 
 __all__ = [
@@ -48,7 +48,6 @@ __all__ = [
     "nearest_neighbour_outliers",
     "representatives",
     "restoration_pools",
-    "restore_weighted",
     "spread_test",
 ]
 
@@ -136,53 +135,6 @@ def restoration_pools(
                 pool += np.flatnonzero(index == other).tolist()
         pools[name] = pool
     return pools
-
-
-def restore_weighted(
-    D: np.ndarray,
-    observed: np.ndarray,
-    flagged: np.ndarray | None,
-    weights: np.ndarray,
-    *,
-    c: float = 1.0,
-    tol: float = 1e-7,
-    max_iter: int = 1000,
-    sample_ids=None,
-) -> GroupRestoration:
-    """Masked RPCA (Eq. 15) with per-sample weights: columns scaled by ``sqrt(weights)``.
-
-    Parameters
-    ----------
-    D : (m, n) float array
-    observed : (m, n) bool array
-    flagged : (n,) bool array or None
-        As :func:`intrashape.restore.restore_group`.
-    weights : (n,) positive float array
-        Weight of each sample in the low-rank estimate (1: an ordinary sample).
-    c, tol, max_iter, sample_ids
-        As :func:`intrashape.restore.restore_group`.
-
-    Returns
-    -------
-    GroupRestoration
-        A and E in the input's scale (the weights undone).
-
-    Notes
-    -----
-    Scaling column j by ``s_j = sqrt(w_j)`` keeps its shape (a multiple of the column is in
-    every column space that holds it), so the weights change only how much each sample pulls
-    on the shared low-rank estimate: in the Frobenius terms a weighted sample counts as
-    ``w_j`` copies, and its errors cost ``s_j`` times more in ``lambda ||E||_1``.
-    """
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (D.shape[1],) or not np.all(np.isfinite(w)) or w.min() <= 0:
-        raise ValueError(f"weights must be {D.shape[1]} positive numbers, got {w!r}")
-    s = np.sqrt(w)
-    result = restore_group(
-        D * s, observed, flagged, c=c, tol=tol, max_iter=max_iter, sample_ids=sample_ids
-    )
-    A = result.A / s
-    return GroupRestoration(A, D - A, result.iterations, result.converged, result.rank)
 
 
 def representatives(shapes: np.ndarray, groups) -> np.ndarray:

@@ -60,6 +60,7 @@ def restore_group(
     tol: float = 1e-7,
     max_iter: int = 1000,
     sample_ids=None,
+    weights=None,
 ) -> GroupRestoration:
     """Restore every column of ``D`` by masked RPCA of its unflagged columns (Eq. 15).
 
@@ -77,17 +78,40 @@ def restore_group(
         Stopping rule of the inexact ALM.
     sample_ids : sequence of str, optional
         Names for error messages.
+    weights : (n_samples,) positive float array, optional
+        Weight of each sample in the low-rank estimate (1: an ordinary sample; the groups
+        stage weighs a group's own samples against borrowed ones, Sec. 4.2.2).
 
     Returns
     -------
     GroupRestoration
+        A and E in the input's scale (any weights undone).
 
     Raises
     ------
     ValueError
-        If fewer than 4 unflagged samples are left: the method needs a group.
+        If fewer than 4 unflagged samples are left: the method needs a group; if a weight is
+        not a positive number.
+
+    Notes
+    -----
+    Weights scale column j by ``s_j = sqrt(w_j)`` before the solve and back after. Scaling
+    keeps a column's shape (a multiple of it is in every column space that holds it), so the
+    weights change only how much each sample pulls on the shared low-rank estimate: in the
+    Frobenius terms a weighted sample counts as ``w_j`` copies, as in a weighted PCA, and its
+    errors cost ``s_j`` times more in ``lambda ||E||_1``.
     """
     n = D.shape[1]
+    if weights is not None:
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (n,) or not np.all(np.isfinite(w)) or w.min() <= 0:
+            raise ValueError(f"weights must be {n} positive numbers, got {w!r}")
+        s = np.sqrt(w)
+        result = restore_group(
+            D * s, observed, flagged, c=c, tol=tol, max_iter=max_iter, sample_ids=sample_ids
+        )
+        A = result.A / s
+        return GroupRestoration(A, D - A, result.iterations, result.converged, result.rank)
     flagged = np.zeros(n, dtype=bool) if flagged is None else np.asarray(flagged, dtype=bool)
     good = ~flagged
     if good.sum() < MIN_GROUP:

@@ -31,7 +31,6 @@ from intrashape.groups import (
     group_index,
     representatives,
     restoration_pools,
-    restore_weighted,
     spread_test,
 )
 from intrashape.io import Shape, read_shape, write_shape
@@ -167,11 +166,11 @@ def analyse_groups(
     for name, pool in pools.items():
         own = np.flatnonzero(index == names.index(name))
         w = np.where(np.isin(pool, own), float(weight), 1.0)
-        result = restore_weighted(
+        result = restore_group(
             D[:, pool],
             observed[:, pool],
             flagged[pool],
-            w,
+            weights=w,
             c=c,
             tol=tol,
             max_iter=max_iter,
