@@ -48,14 +48,18 @@ def grey(path):
         return np.array(image.convert("L"))
 
 
-def write_scenario(workdir, rows, config, labels=None):
+def write_scenario(workdir, rows, config, labels=None, columns=None):
+    """Sheet and config in ``workdir``; ``columns``: more sheet columns, name -> {sample: value}."""
     workdir.mkdir(parents=True, exist_ok=True)
     sheet = workdir / "samples.tsv"
-    if labels is None:
-        sheet.write_text("sample\tpath\n" + "".join(f"{s}\t{p}\n" for s, p in rows))
-    else:
-        lines = "".join(f"{s}\t{p}\t{labels[s]}\n" for s, p in rows)
-        sheet.write_text("sample\tpath\tlabel\n" + lines)
+    columns = dict(columns or {})
+    if labels is not None:
+        columns = {"label": labels, **columns}
+    header = "\t".join(["sample", "path", *columns])
+    lines = "".join(
+        "\t".join([s, str(p), *(str(c[s]) for c in columns.values())]) + "\n" for s, p in rows
+    )
+    sheet.write_text(header + "\n" + lines)
     (workdir / "config.yaml").write_text(f"samples: {sheet}\n{config}")
     return sheet
 
@@ -73,11 +77,17 @@ damage: {samples: [b3], fraction: 0.12, mode: cut}
 POSE = {f"b{k}": "closed" if k in (2, 6) else "open" for k in range(1, 8)}
 
 
+# Groups without positions (no site map): the 2D representatives are contours and silhouettes.
+BUTTERFLY_GROUPS = {f"b{k}": g for k, g in zip(range(1, 8), "AABACCB", strict=True)}
+
+
 @pytest.fixture(scope="module")
 def butterfly_run(tmp_path_factory):
     workdir = tmp_path_factory.mktemp("butterflies")
     rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 8)]
-    write_scenario(workdir, rows, BUTTERFLY_CONFIG, labels=POSE)
+    write_scenario(
+        workdir, rows, BUTTERFLY_CONFIG, labels=POSE, columns={"group": BUTTERFLY_GROUPS}
+    )
     snakemake(workdir)
     return workdir, rows
 
@@ -154,6 +164,32 @@ def test_2d_run_compares_the_restored_shapes(butterfly_run):
     assert set(regions["region"]) == set(region_samples["region"])
     for fig in ["distance", "embedding", "filter", "biclusters", "regions"]:
         img = grey(workdir / "results" / "figures" / "compare" / f"{fig}.png")
+        assert img.shape[1] > 300 and img.std() > 5
+
+
+def test_2d_run_writes_the_groups_outputs(butterfly_run):
+    workdir, rows = butterfly_run
+    res = workdir / "results"
+    table = pd.read_csv(res / "groups" / "clusters.tsv", sep="\t", dtype=str, keep_default_na=False)
+    assert table["group"].tolist() == ["A", "B", "C"]
+    assert table["n_samples"].tolist() == ["3", "2", "2"]
+    assert table["n_damaged"].tolist() == ["0", "1", "0"]  # b3 is in B
+    assert (table["x"] == "").all()  # the sheet has no positions
+    choice = pd.read_csv(res / "template" / "choice.tsv", sep="\t", dtype={"sample": str})
+    template = choice.set_index("sample")["chosen"].idxmax()
+    size = grey(dict(rows)[template]).shape  # representatives drawn at the template's size
+    for group in ("A", "B", "C"):
+        contour = read_shape(res / "groups" / "representatives" / f"{group}.csv")
+        assert contour.points.shape == (160, 2)
+        image = grey(res / "groups" / "representatives" / f"{group}.png")
+        assert image.shape == size and (image > 0).mean() > 0.05
+    # the representative of A is the mean of its members' restorations, in template order
+    record = np.load(res / "groups" / "groups.npz", allow_pickle=False)
+    members = record["groups"] == "A"
+    np.testing.assert_allclose(record["reps"][0], record["shapes"][members].mean(axis=0))
+    assert not (res / "figures" / "groups" / "sitemap.png").exists()
+    for fig in ("members", "dendrogram"):
+        img = grey(res / "figures" / "groups" / f"{fig}.png")
         assert img.shape[1] > 300 and img.std() > 5
 
 
@@ -323,11 +359,24 @@ damage: {samples: [f36], fraction: 0.15, mode: cut}
 """
 
 
+# Groups of the 3D run (Sec. 4.2.2): one of one sample (it keeps its shape), two of more.
+FACE_GROUPS = {"f18": "G1", "f26": "G2", "f36": "G2", "f46": "G2", "f56": "G3", "f66": "G3"}
+GROUP_XY = {"G1": (0, 10), "G2": (-5, 0), "G3": (5, 0)}
+
+
 def test_3d_faces_run_restores_damaged_face(tmp_path):
     rows = [(p.stem, p) for p in sorted(FACES.glob("*.ply"))[:6]]
-    write_scenario(tmp_path, rows, FACES_CONFIG)
+    columns = {
+        "group": FACE_GROUPS,
+        "x": {s: GROUP_XY[g][0] for s, g in FACE_GROUPS.items()},
+        "y": {s: GROUP_XY[g][1] for s, g in FACE_GROUPS.items()},
+    }
+    write_scenario(
+        tmp_path, rows, FACES_CONFIG + "groups: {n_clusters: 2, min_pool: 4}\n", columns=columns
+    )
     snakemake(tmp_path)
     res = tmp_path / "results"
+    check_groups_outputs(res)
     mesh = read_shape(res / "restored" / "f36.ply")
     assert mesh.kind == "mesh" and len(mesh.points) > 800
     assert mesh.faces.max() < len(mesh.points)
@@ -340,6 +389,56 @@ def test_3d_faces_run_restores_damaged_face(tmp_path):
     original = read_shape(FACES / "f36.ply").points
     assert np.abs(mesh.points.mean(0) - original.mean(0)).max() < 10
     assert row["after_all"] < 2.0  # mm, on faces about 170 x 224 mm
+
+
+def check_groups_outputs(res):
+    """The groups stage's outputs of the 3D faces run (groups G1 of one, G2 of 3, G3 of 2)."""
+    groups = res / "groups"
+    table = pd.read_csv(groups / "clusters.tsv", sep="\t", dtype=str, keep_default_na=False)
+    assert list(table.columns) == [
+        "group",
+        "cluster",
+        "outlier",
+        "x",
+        "y",
+        "n_samples",
+        "n_damaged",
+    ]
+    table = table.set_index("group")
+    assert table["n_samples"].to_dict() == {"G1": "1", "G2": "3", "G3": "2"}
+    assert table["n_damaged"].to_dict() == {"G1": "0", "G2": "1", "G3": "0"}  # f36 is in G2
+    assert table.loc["G1", ["x", "y"]].astype(float).tolist() == [0, 10]
+    assert set(table["outlier"]) <= {"true", "false"}
+    outlier = table["outlier"] == "true"
+    assert (table.loc[outlier, "cluster"] == "").all()
+    assert set(table.loc[~outlier, "cluster"].astype(int)) <= {1, 2}
+    restored = read_shape(res / "restored" / "f36.ply")
+    for group in ("G1", "G2", "G3"):
+        rep = read_shape(groups / "representatives" / f"{group}.ply")
+        assert rep.kind == "mesh" and rep.points.shape == restored.points.shape  # template order
+        np.testing.assert_array_equal(rep.faces, restored.faces)
+    # a group of one keeps its shape: G1's representative is f18 as measured, in mm
+    f18 = read_shape(FACES / "f18.ply").points
+    g1 = read_shape(groups / "representatives" / "G1.ply").points
+    assert np.abs(g1.mean(0) - f18.mean(0)).max() < 10 and 150 < np.ptp(g1[:, 0]) < 200
+    record = np.load(groups / "groups.npz", allow_pickle=False)
+    i = record["sample_ids"].tolist().index("f18")
+    np.testing.assert_array_equal(record["reps"][0], record["shapes"][i])
+    obs = record["observed"][i]
+    same = np.all(record["shapes"][i][obs] == record["measured"][i][obs], axis=1)
+    assert same.mean() > 0.9  # measured points kept (all but those that did not fit the set)
+    summary = pd.read_csv(groups / "summary.tsv", sep="\t").set_index("statistic")
+    assert 0 < summary.loc["permutation_p_value", "value"] <= 1
+    assert summary.loc["within_group_spread", "unit"] == "mm RMS"
+    assert summary.loc["within_group_spread", "value"] > 0
+    evaluation = pd.read_csv(groups / "evaluation.tsv", sep="\t").set_index("sample")
+    row = evaluation.loc["f36"]
+    assert row["group"] == "G2"
+    for restored in ("workflow", "whole_set", "within_group"):
+        assert row[f"{restored}_after_missing"] < 0.5 * row["before_missing"]
+    for fig in ("members", "dendrogram", "sitemap"):
+        img = grey(res / "figures" / "groups" / f"{fig}.png")
+        assert img.shape[1] > 300 and img.std() > 5
 
 
 def test_flagged_sample_is_named_and_the_run_goes_on(tmp_path):
