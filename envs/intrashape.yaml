@@ -15,6 +15,7 @@ dependencies:
   - pillow >=10
   - scikit-image >=0.22
   - scikit-learn >=1.3
+  - threadpoolctl >=3.1
   - trimesh >=4.0
   - tensorly >=0.8
   - pyyaml >=6

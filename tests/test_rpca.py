@@ -132,6 +132,33 @@ def test_deterministic_and_input_untouched():
     np.testing.assert_array_equal(mask, mask0)
 
 
+def test_blas_runs_on_one_thread_inside_and_is_restored(monkeypatch):
+    # Threaded BLAS made the solver 2-7x slower (issue 12): every BLAS call inside it runs on
+    # one thread, whatever the caller set, and the caller's setting is back afterwards.
+    import intrashape.rpca as rpca_module
+
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    seen = []
+    gram = rpca_module._gram
+
+    def spy(X, G, rows):
+        seen.append({i["filepath"]: i["num_threads"] for i in threadpoolctl.threadpool_info()})
+        return gram(X, G, rows)
+
+    monkeypatch.setattr(rpca_module, "_gram", spy)
+    L, S, D, mask = planted(seed=1)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        before = threadpoolctl.threadpool_info()
+        masked_rpca(D, mask, c=2.0, max_iter=3)
+        after = threadpoolctl.threadpool_info()
+    if not any(lib["user_api"] == "blas" and lib["num_threads"] == 2 for lib in before):
+        pytest.skip("no BLAS library here that runs on two threads")
+    assert len(seen) == 4  # the spectral norm and 3 iterations
+    for call in seen:
+        assert set(call.values()) == {1}, call
+    assert [lib["num_threads"] for lib in after] == [lib["num_threads"] for lib in before]
+
+
 def test_values_off_omega_do_not_matter():
     L, S, D, mask = planted(seed=7)
     a = masked_rpca(D, mask, c=2.0)  # NaN off Omega

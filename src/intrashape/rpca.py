@@ -8,7 +8,7 @@ The solver never computes a full SVD of the tall data matrix. For an ``m x n`` m
 ``m >= n`` (wide inputs are transposed) each iteration costs one ``n x n`` Gram matrix
 (a rank-k update, ``m n^2`` flops), one small symmetric eigendecomposition and a rank-r
 product, and all element-wise steps are fused into two cache-sized passes over row blocks
-with preallocated buffers.
+with preallocated buffers. The solver runs on one BLAS thread (see ``masked_rpca``, Notes).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 from scipy.linalg import blas
+from threadpoolctl import threadpool_limits
 
 from intrashape.validate import check_positive
 
@@ -136,162 +137,37 @@ def _gram(X, G, rows):
     return G
 
 
-def masked_rpca(
-    D,
-    mask=None,
-    *,
-    c=1.0,
-    lam=None,
-    tol=1e-7,
-    max_iter=1000,
-    dtype=None,
-):
-    """Robust PCA ``D = A + E`` with optional missing entries (Eqs. 7 and 15, Algorithm 2).
+def _inexact_alm(Dw, notmask, lam, tol, max_iter):
+    """Iterations of Algorithm 2 on the scaled working matrix (see :func:`masked_rpca`).
 
     Parameters
     ----------
-    D : (m, n) float array
-        Data matrix, one sample per column (Eqs. 12-13). Must be finite on Omega; entries off
-        Omega may hold anything, including NaN (they are replaced by 0 internally and never
-        influence the result). A :class:`numpy.ma.MaskedArray`'s masked entries are missing
-        (combined with ``mask``). Any scale works: D is scaled by a power of two internally.
-    mask : (m, n) bool array or None
-        Omega: True where the entry is observed. None means everything is observed and the
-        plain problem Eq. (7) is solved.
-    c : float
-        Scale of the default weight ``lam = c / sqrt(max(m, n))``. Larger c keeps more
-        individual detail in A (Sec. 3.4.2).
-    lam : float or None
-        Weight of the l1 term; overrides ``c`` when given.
-    tol : float
-        Stop when ``||P_Omega(D - A - E)||_F / ||P_Omega(D)||_F < tol``.
+    Dw : (m, n) float64 or float32 array, C order, m >= n
+        Working copy of D, 0 off Omega, largest entry in [1, 2); not modified.
+    notmask : (m, n) bool array or None
+        Complement of Omega (True where missing); None when everything is observed.
+    lam, tol : float
+        Weight of the l1 term and relative residual to stop at.
     max_iter : int
-        Maximum number of ALM iterations.
-    dtype : {None, numpy.float64, numpy.float32}
-        Working precision. None means float64. float32 halves the memory; see Notes.
+        Maximum number of iterations.
 
     Returns
     -------
-    RPCAResult
-        ``A`` and ``E`` of shape (m, n) in the working dtype, ``iterations``, ``converged``,
-        ``residuals``, ``rank``, ``lam``, ``message``; ``bool(result)`` is ``converged``.
-
-    Raises
-    ------
-    ValueError
-        If D is not 2-D, has fewer than 2 columns or rows, is not finite on Omega or is zero
-        there; if the mask is not boolean, has the wrong shape, observes nothing or observes
-        nothing of some column (a sample with no measured entry cannot be restored); if c,
-        lam, tol or max_iter are not positive; if dtype is not float32/float64.
-    TypeError
-        If c, lam or tol is not a real number (e.g. the string ``"1"``).
-
-    Notes
-    -----
-    Solves ``min ||A||_* + lam ||P_Omega(E)||_1  s.t.  A + E = D`` (Eq. 15; Eq. 7 when
-    ``mask`` is None) by the inexact ALM of Lin, Chen and Ma (2009), i.e. Algorithm 2:
-    ``A = U S_{1/mu}[S] V^T`` with ``(U, S, V) = svd(D - E + Y/mu)``; E is soft-thresholded
-    (Eq. 17) with ``lam/mu`` on Omega and free on its complement (``E = D - A + Y/mu``
-    there); ``Y += mu (D - A - E)``; ``mu <- min(rho mu, mu_bar)``. Initialisation:
-    ``Y0 = D / J(D)``, ``J(D) = max(||D||_2, ||D||_inf / lam)``, ``E0 = 0``,
-    ``mu0 = 1.25 / ||D||_2``, ``rho = 1.5``, ``mu_bar = 1e7 mu0``. With a mask, every norm
-    (``||D||_2``, ``||D||_inf``, ``||D||_F``) is taken of ``P_Omega(D)`` (Eq. 14), the entries
-    off Omega being set to 0; since ``Y0`` is then 0 off Omega and the free E-step keeps the
-    constraint exactly there, Y stays 0 off Omega and the values of D there cancel out.
-
-    **Default lambda.** ``lam = c / sqrt(max(m, n))``. The paper writes ``c / sqrt(m)`` with
-    "m the length of the input vectors" (Sec. 3.4.2), i.e. the number of rows, 3 x points.
-    Candes et al.'s recovery theory uses ``1 / sqrt(max(m, n))``; for shape matrices
-    ``m = 3 * points >> n`` so both are the same number, and the ``max`` keeps the theory's
-    choice for wide inputs (and makes lam invariant under transposition).
-
-    **Speed.** For ``m >= n`` the singular value thresholding uses the eigendecomposition of
-    the ``n x n`` Gram matrix ``G = X^T X`` (computed in float64 by ``syrk`` over row
-    blocks): with ``G = V diag(s^2) V^T``, ``A = X V_r diag(1 - t / s_r) V_r^T`` for the
-    ``r`` singular values ``s > t = 1/mu``. Only eigenpairs above ``t^2`` are computed. Wide
-    inputs are transposed (the problem is symmetric under transposition).
-
-    **Why the Gram matrix is safe here.** Its eigenvalues carry an absolute error of about
-    ``eps ||X||_2^2``, which makes singular values below ``sqrt(eps) ||X||_2`` meaningless.
-    But every singular value below ``t = 1/mu`` is discarded, and ``t`` never falls below
-    ``1 / mu_bar = ||D||_2 / 1.25e7 ~ 8e-8 ||D||_2``, above the float64 noise floor
-    ``1.5e-8 ||X||_2``. For a kept value ``s > t`` the error of ``s`` and of its component of
-    A is about ``eps ||X||_2^2 / (2 t)``, i.e. a relative error of A of at most
-    ``eps ||X||_2 mu / 2`` (about 1e-9 at the cap, far below ``tol = 1e-7``). The solver
-    checks this bound each iteration and, should it exceed ``tol / 10`` (only possible for
-    very small tol), falls back to the thin SVD of the triangular factor R of a QR
-    decomposition of X (``R`` only, so no m x n orthogonal factor is formed).
-
-    **Memory.** Four m x n arrays in the working dtype (working copy of D, A, E, Y), the
-    complement of the mask (bool) and block-sized scratch (the measured peak is in
-    ``benchmarks/RESULTS_rpca.md``).
-
-    **float32.** Storage and element-wise steps in float32 (the Gram matrix and its
-    eigendecomposition stay in float64). A float32 residual cannot go far below about
-    ``1e-7``; use ``tol >= 1e-6`` (the default 1e-7 may end with ``converged=False`` at
-    ``max_iter``). The measured difference to float64 is in benchmarks/RESULTS_rpca.md.
-
-    References
-    ----------
-    .. [1] Z. Lin, M. Chen and Y. Ma, "The augmented Lagrange multiplier method for exact
-       recovery of corrupted low-rank matrices", UIUC Technical Report UILU-ENG-09-2215, 2009.
-    .. [2] E. J. Candes, X. Li, Y. Ma and J. Wright, "Robust principal component analysis?",
-       Journal of the ACM 58(3), 2011.
-    .. [3] Lu et al., Eqs. (7), (15) and Algorithm 2.
+    A, E : (m, n) arrays in Dw's dtype
+        Low-rank and error parts of Dw.
+    it : int
+        Iterations run.
+    converged : bool
+        Whether the residual fell below tol.
+    residuals : list of float
+        Relative residual after each iteration.
+    rank : int
+        Rank of the last A.
+    fallbacks : int
+        Iterations that used the thin SVD of R instead of the Gram matrix.
     """
-    D, mask = _validate_matrix(D, mask)
-    if dtype is None:
-        wd = np.dtype(np.float64)
-    else:
-        wd = np.dtype(dtype)
-        if wd not in (np.dtype(np.float64), np.dtype(np.float32)):
-            raise ValueError(f"dtype must be numpy.float64 or numpy.float32, got {wd}")
-    c = check_positive(c, "c")
-    if lam is not None:
-        lam = check_positive(lam, "lam")
-    tol = check_positive(tol, "tol")
-    if isinstance(max_iter, bool) or int(max_iter) != max_iter or max_iter < 1:
-        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
-    max_iter = int(max_iter)
-
-    m0, n0 = D.shape
-    if lam is None:
-        lam = float(c) / np.sqrt(max(m0, n0))
-    lam = float(lam)
-
-    transposed = m0 < n0
-    Dv = D.T if transposed else D
-    if mask is not None:
-        maskv = np.ascontiguousarray(mask.T if transposed else mask)
-        finite = np.isfinite(Dv, where=maskv, out=np.ones(Dv.shape, dtype=bool))
-        if not finite.all():
-            i, j = np.argwhere(~finite)[0]
-            if transposed:
-                i, j = j, i
-            raise ValueError(f"D must be finite on the observed entries (mask); D[{i}, {j}] is not")
-        del finite
-        Dw = np.array(Dv, dtype=wd, order="C", copy=True)
-        notmask = ~maskv
-        np.copyto(Dw, 0, where=notmask)
-    else:
-        maskv = notmask = None
-        if not np.isfinite(Dv).all():
-            i, j = np.argwhere(~np.isfinite(D))[0]
-            raise ValueError(f"D must be finite on the observed entries (mask); D[{i}, {j}] is not")
-        Dw = np.array(Dv, dtype=wd, order="C", copy=True)
-
+    wd = Dw.dtype
     m, n = Dw.shape
-    # The problem is homogeneous (D -> s D gives A -> s A, E -> s E), so D is scaled by a
-    # power of two (exact in floating point) to a largest entry in [1, 2): entries near 1e300
-    # would overflow the Gram matrix and entries near 1e-300 underflow the norms.
-    peak = float(np.max(np.abs(Dw))) if Dw.size else 0.0
-    if peak == 0.0:
-        raise ValueError("D is zero on the observed entries; nothing to decompose")
-    if not np.isfinite(peak):
-        raise ValueError(f"D has entries too large for {wd} ({peak:g}); use float64")
-    exponent = int(np.frexp(peak)[1]) - 1
-    if exponent:
-        np.ldexp(Dw, -exponent, out=Dw)
     normF = float(np.linalg.norm(Dw.ravel()))
     norm2 = _spectral_norm(Dw)
     norminf = float(max(Dw.max(), -Dw.min()))
@@ -384,6 +260,178 @@ def masked_rpca(
         if rel < tol:
             converged = True
             break
+    return A, E, it, converged, residuals, rank, fallbacks
+
+
+def masked_rpca(
+    D,
+    mask=None,
+    *,
+    c=1.0,
+    lam=None,
+    tol=1e-7,
+    max_iter=1000,
+    dtype=None,
+):
+    """Robust PCA ``D = A + E`` with optional missing entries (Eqs. 7 and 15, Algorithm 2).
+
+    Parameters
+    ----------
+    D : (m, n) float array
+        Data matrix, one sample per column (Eqs. 12-13). Must be finite on Omega; entries off
+        Omega may hold anything, including NaN (they are replaced by 0 internally and never
+        influence the result). A :class:`numpy.ma.MaskedArray`'s masked entries are missing
+        (combined with ``mask``). Any scale works: D is scaled by a power of two internally.
+    mask : (m, n) bool array or None
+        Omega: True where the entry is observed. None means everything is observed and the
+        plain problem Eq. (7) is solved.
+    c : float
+        Scale of the default weight ``lam = c / sqrt(max(m, n))``. Larger c keeps more
+        individual detail in A (Sec. 3.4.2).
+    lam : float or None
+        Weight of the l1 term; overrides ``c`` when given.
+    tol : float
+        Stop when ``||P_Omega(D - A - E)||_F / ||P_Omega(D)||_F < tol``.
+    max_iter : int
+        Maximum number of ALM iterations.
+    dtype : {None, numpy.float64, numpy.float32}
+        Working precision. None means float64. float32 halves the memory; see Notes.
+
+    Returns
+    -------
+    RPCAResult
+        ``A`` and ``E`` of shape (m, n) in the working dtype, ``iterations``, ``converged``,
+        ``residuals``, ``rank``, ``lam``, ``message``; ``bool(result)`` is ``converged``.
+
+    Raises
+    ------
+    ValueError
+        If D is not 2-D, has fewer than 2 columns or rows, is not finite on Omega or is zero
+        there; if the mask is not boolean, has the wrong shape, observes nothing or observes
+        nothing of some column (a sample with no measured entry cannot be restored); if c,
+        lam, tol or max_iter are not positive; if dtype is not float32/float64.
+    TypeError
+        If c, lam or tol is not a real number (e.g. the string ``"1"``).
+
+    Notes
+    -----
+    Solves ``min ||A||_* + lam ||P_Omega(E)||_1  s.t.  A + E = D`` (Eq. 15; Eq. 7 when
+    ``mask`` is None) by the inexact ALM of Lin, Chen and Ma (2009), i.e. Algorithm 2:
+    ``A = U S_{1/mu}[S] V^T`` with ``(U, S, V) = svd(D - E + Y/mu)``; E is soft-thresholded
+    (Eq. 17) with ``lam/mu`` on Omega and free on its complement (``E = D - A + Y/mu``
+    there); ``Y += mu (D - A - E)``; ``mu <- min(rho mu, mu_bar)``. Initialisation:
+    ``Y0 = D / J(D)``, ``J(D) = max(||D||_2, ||D||_inf / lam)``, ``E0 = 0``,
+    ``mu0 = 1.25 / ||D||_2``, ``rho = 1.5``, ``mu_bar = 1e7 mu0``. With a mask, every norm
+    (``||D||_2``, ``||D||_inf``, ``||D||_F``) is taken of ``P_Omega(D)`` (Eq. 14), the entries
+    off Omega being set to 0; since ``Y0`` is then 0 off Omega and the free E-step keeps the
+    constraint exactly there, Y stays 0 off Omega and the values of D there cancel out.
+
+    **Default lambda.** ``lam = c / sqrt(max(m, n))``. The paper writes ``c / sqrt(m)`` with
+    "m the length of the input vectors" (Sec. 3.4.2), i.e. the number of rows, 3 x points.
+    Candes et al.'s recovery theory uses ``1 / sqrt(max(m, n))``; for shape matrices
+    ``m = 3 * points >> n`` so both are the same number, and the ``max`` keeps the theory's
+    choice for wide inputs (and makes lam invariant under transposition).
+
+    **Speed.** For ``m >= n`` the singular value thresholding uses the eigendecomposition of
+    the ``n x n`` Gram matrix ``G = X^T X`` (computed in float64 by ``syrk`` over row
+    blocks): with ``G = V diag(s^2) V^T``, ``A = X V_r diag(1 - t / s_r) V_r^T`` for the
+    ``r`` singular values ``s > t = 1/mu``. Only eigenpairs above ``t^2`` are computed. Wide
+    inputs are transposed (the problem is symmetric under transposition).
+
+    **Why the Gram matrix is safe here.** Its eigenvalues carry an absolute error of about
+    ``eps ||X||_2^2``, which makes singular values below ``sqrt(eps) ||X||_2`` meaningless.
+    But every singular value below ``t = 1/mu`` is discarded, and ``t`` never falls below
+    ``1 / mu_bar = ||D||_2 / 1.25e7 ~ 8e-8 ||D||_2``, above the float64 noise floor
+    ``1.5e-8 ||X||_2``. For a kept value ``s > t`` the error of ``s`` and of its component of
+    A is about ``eps ||X||_2^2 / (2 t)``, i.e. a relative error of A of at most
+    ``eps ||X||_2 mu / 2`` (about 1e-9 at the cap, far below ``tol = 1e-7``). The solver
+    checks this bound each iteration and, should it exceed ``tol / 10`` (only possible for
+    very small tol), falls back to the thin SVD of the triangular factor R of a QR
+    decomposition of X (``R`` only, so no m x n orthogonal factor is formed).
+
+    **Threads.** Every BLAS call of the solver runs on one thread (``threadpoolctl``; the
+    caller's setting is restored on return). With OpenBLAS's default of one thread per core
+    the solver was about 2x slower on two idle cores, and 7x at load 9, than on one thread,
+    although it does the same BLAS work: the per-block products and the residual's ``dot``
+    are too small to split, the n x n ``eigh`` too, the threaded ``syrk`` waits on its
+    partner thread whenever that one is descheduled, and numpy and scipy each load their own
+    OpenBLAS whose idle workers spin beside the element-wise passes. Measurements in
+    ``benchmarks/RESULTS_rpca.md``. The results are the same bit for bit.
+
+    **Memory.** Four m x n arrays in the working dtype (working copy of D, A, E, Y), the
+    complement of the mask (bool) and block-sized scratch (the measured peak is in
+    ``benchmarks/RESULTS_rpca.md``).
+
+    **float32.** Storage and element-wise steps in float32 (the Gram matrix and its
+    eigendecomposition stay in float64). A float32 residual cannot go far below about
+    ``1e-7``; use ``tol >= 1e-6`` (the default 1e-7 may end with ``converged=False`` at
+    ``max_iter``). The measured difference to float64 is in benchmarks/RESULTS_rpca.md.
+
+    References
+    ----------
+    .. [1] Z. Lin, M. Chen and Y. Ma, "The augmented Lagrange multiplier method for exact
+       recovery of corrupted low-rank matrices", UIUC Technical Report UILU-ENG-09-2215, 2009.
+    .. [2] E. J. Candes, X. Li, Y. Ma and J. Wright, "Robust principal component analysis?",
+       Journal of the ACM 58(3), 2011.
+    .. [3] Lu et al., Eqs. (7), (15) and Algorithm 2.
+    """
+    D, mask = _validate_matrix(D, mask)
+    if dtype is None:
+        wd = np.dtype(np.float64)
+    else:
+        wd = np.dtype(dtype)
+        if wd not in (np.dtype(np.float64), np.dtype(np.float32)):
+            raise ValueError(f"dtype must be numpy.float64 or numpy.float32, got {wd}")
+    c = check_positive(c, "c")
+    if lam is not None:
+        lam = check_positive(lam, "lam")
+    tol = check_positive(tol, "tol")
+    if isinstance(max_iter, bool) or int(max_iter) != max_iter or max_iter < 1:
+        raise ValueError(f"max_iter must be a positive integer, got {max_iter!r}")
+    max_iter = int(max_iter)
+
+    m0, n0 = D.shape
+    if lam is None:
+        lam = float(c) / np.sqrt(max(m0, n0))
+    lam = float(lam)
+
+    transposed = m0 < n0
+    Dv = D.T if transposed else D
+    if mask is not None:
+        maskv = np.ascontiguousarray(mask.T if transposed else mask)
+        finite = np.isfinite(Dv, where=maskv, out=np.ones(Dv.shape, dtype=bool))
+        if not finite.all():
+            i, j = np.argwhere(~finite)[0]
+            if transposed:
+                i, j = j, i
+            raise ValueError(f"D must be finite on the observed entries (mask); D[{i}, {j}] is not")
+        del finite
+        Dw = np.array(Dv, dtype=wd, order="C", copy=True)
+        notmask = ~maskv
+        np.copyto(Dw, 0, where=notmask)
+    else:
+        maskv = notmask = None
+        if not np.isfinite(Dv).all():
+            i, j = np.argwhere(~np.isfinite(D))[0]
+            raise ValueError(f"D must be finite on the observed entries (mask); D[{i}, {j}] is not")
+        Dw = np.array(Dv, dtype=wd, order="C", copy=True)
+
+    # The problem is homogeneous (D -> s D gives A -> s A, E -> s E), so D is scaled by a
+    # power of two (exact in floating point) to a largest entry in [1, 2): entries near 1e300
+    # would overflow the Gram matrix and entries near 1e-300 underflow the norms.
+    peak = float(np.max(np.abs(Dw))) if Dw.size else 0.0
+    if peak == 0.0:
+        raise ValueError("D is zero on the observed entries; nothing to decompose")
+    if not np.isfinite(peak):
+        raise ValueError(f"D has entries too large for {wd} ({peak:g}); use float64")
+    exponent = int(np.frexp(peak)[1]) - 1
+    if exponent:
+        np.ldexp(Dw, -exponent, out=Dw)
+    # One BLAS thread: faster than several here (Notes, "Threads").
+    with threadpool_limits(limits=1, user_api="blas"):
+        A, E, it, converged, residuals, rank, fallbacks = _inexact_alm(
+            Dw, notmask, lam, tol, max_iter
+        )
 
     if converged:
         message = f"converged in {it} iterations (relative residual {residuals[-1]:.2e})"
@@ -394,7 +442,7 @@ def masked_rpca(
         )
     if fallbacks:
         message += f"; {fallbacks} thin-SVD fallback step(s)"
-    del Dw, Y
+    del Dw
     if exponent:
         A, E = np.ldexp(A, exponent, out=A), np.ldexp(E, exponent, out=E)
     if transposed:
