@@ -272,7 +272,9 @@ BASE_MB = 350
 def template_points(res):
     """resolution.low / .high as a number: `auto` resolves per template at run time, so a
     request takes its upper bound over templates (stages.template.auto_resolutions)."""
-    low, high = auto_resolutions(DIM, config["resolution"]["low"], config["resolution"]["high"])
+    low, high = auto_resolutions(
+        DIM, config["resolution"]["low"], config["resolution"]["high"]
+    )
     return {"low": low, "high": high}[res]
 
 
@@ -308,14 +310,46 @@ def mem_template(wildcards, attempt):
     return int((BASE_MB + 0.05 * template_points("high")) * attempt)
 
 
+def mem_choose_template(wildcards, input, attempt):
+    """choose_template holds every normalized sample: their arrays take 2.0 x the (compressed)
+    files (4.0 MB for the faces demo's 1.96 MB; peak 111 MB in all), asked for as 3 x."""
+    return int((BASE_MB + 3 * input.size_mb) * attempt)
+
+
+def runtime_choose_template(wildcards, attempt):
+    """Minutes: about 1.2 s of CPU a sample (12.6 s at 12 faces, 59.7 s at 48), so 3 s."""
+    return int((10 + 0.05 * len(SAMPLES)) * attempt)
+
+
 def mem_matrix(wildcards, attempt):
     """assemble: D and Omega at both resolutions while they are written."""
     return int((BASE_MB + 3 * (_matrix_mb("low") + _matrix_mb("high"))) * attempt)
 
 
+# Peak RSS of the whole job per MB of D (the matrix it reads), measured on the faces demo's
+# records tiled to more samples (benchmarks/README.md, "Cluster resources"): restore_rough
+# 7.0 x D (D of 11.8 to 35.4 MB: RPCA's 4.2 x D, the matrix itself, A and E saved, the
+# confidence); refine 14 x D (1.5 to 5.9 MB: it also reads the rough A and E, chooses c by
+# held-out restorations and repairs each member with more). Asked for with 1.5x headroom.
+ROUGH_PEAK_PER_D = 7.0
+REFINE_PEAK_PER_D = 14.0
+
+
 def mem_rpca_rough(wildcards, attempt):
     """Masked RPCA of all samples at the job's resolution (restore_rough runs at both)."""
-    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb(wildcards.res)) * attempt)
+    return int(
+        (BASE_MB + 1.5 * ROUGH_PEAK_PER_D * _matrix_mb(wildcards.res)) * attempt
+    )
+
+
+def mem_refine(wildcards, attempt):
+    """refine: a cluster's group at high resolution (all samples: an upper bound)."""
+    return int((BASE_MB + 1.5 * REFINE_PEAK_PER_D * _matrix_mb("high")) * attempt)
+
+
+def runtime_refine(wildcards, attempt):
+    """Minutes: CPU 9.1 s at D = 1.5 MB, 66 s at 5.9 MB (c auto, repair); 30 s per MB."""
+    return int((10 + 0.5 * _matrix_mb("high")) * attempt)
 
 
 def mem_rpca_high(wildcards, attempt):

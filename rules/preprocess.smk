@@ -57,12 +57,14 @@ checkpoint choose_template:
         "results/template/choice.tsv",
     log:
         "results/logs/choose_template.log",
+    benchmark:
+        "results/benchmarks/choose_template.tsv"
     conda:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=2000,
-        runtime=30,
+        mem_mb=mem_choose_template,
+        runtime=runtime_choose_template,
     params:
         samples=SAMPLES,
         template=config["template"],

@@ -43,7 +43,7 @@ rule restore_rough:
         "results/benchmarks/restore_rough/{res}.tsv"
     conda:
         "../envs/intrashape.yaml"
-    threads: 2
+    threads: 1
     resources:
         mem_mb=mem_rpca_rough,
         runtime=runtime_rpca,
@@ -97,10 +97,10 @@ rule refine:
         "results/benchmarks/refine/cluster_{cluster}.tsv"
     conda:
         "../envs/intrashape.yaml"
-    threads: 2
+    threads: 1
     resources:
-        mem_mb=mem_rpca_high,
-        runtime=runtime_rpca,
+        mem_mb=mem_refine,
+        runtime=runtime_refine,
     params:
         c=config["restore"]["c"],
         tol=config["restore"]["tol"],

@@ -26,7 +26,7 @@ def dry_run(workdir, n):
 
 def resources(text, rule):
     """{resource: value} of the first job of `rule` in a dry run's listing."""
-    block = re.search(rf"(?:local)?rule {rule}:\n(.*?)\n\n", text, re.S).group(1)
+    block = re.search(rf"(?:local)?(?:rule|checkpoint) {rule}:\n(.*?)\n\n", text, re.S).group(1)
     line = re.search(r"resources: (.*)", block).group(1)
     return dict(kv.split("=", 1) for kv in line.split(", "))
 
@@ -34,8 +34,11 @@ def resources(text, rule):
 def test_rpca_memory_grows_with_the_samples(tmp_path):
     small, large = dry_run(tmp_path / "small", 4), dry_run(tmp_path / "large", 8)
     mem = [int(resources(text, "restore_rough")["mem_mb"]) for text in (small, large)]
-    # Masked RPCA peaks at 4.2 x D, asked for with 1.5x headroom; D: 8 bytes x 2 x 50,000 rows
-    # per sample, 4 samples more.
-    assert abs(mem[1] - mem[0] - 1.5 * 4.2 * 8 * 2 * 50000 * 4 / 2**20) <= 1
+    # restore_rough peaks at 7 x D (masked RPCA's 4.2 x D and the job's own copies), asked for
+    # with 1.5x headroom; D: 8 bytes x 2 x 50,000 rows per sample, 4 samples more. (refine,
+    # after the cluster checkpoint, is not in a dry run's listing.)
+    assert abs(mem[1] - mem[0] - 1.5 * 7.0 * 8 * 2 * 50000 * 4 / 2**20) <= 1
+    # choose_template reads the normalized samples: its request waits for their sizes.
+    assert resources(large, "choose_template")["mem_mb"] == "<TBD>"
     # A scan's rules ask for its file size, not a constant.
     assert int(resources(large, "normalize")["mem_mb"]) < 1000
