@@ -213,51 +213,31 @@ def bench(label, D, mask, L, args, tl_default_iters):
 
     tl_iters = args.tl_matched_iters if n >= 1000 else 1000
     lam = 1 / np.sqrt(max(m, n))
-    with blas_setting(args.threads[0]):
-        out, el, pk = measure(
-            lambda: run_tensorly(D0, mask, lam, tl_iters, True),
-            lambda: run_tensorly(D0, mask, lam, MEM_ITERS, True),
+    runs = [
+        (
+            "tensorly (matched)",
+            tl_iters,
+            True,
+            f"n_iter_max={tl_iters} (per-iteration timing only)" if n >= 1000 else "",
         )
-    note = f"n_iter_max={tl_iters} (per-iteration timing only)" if n >= 1000 else ""
-    r = row(
-        "tensorly (matched)",
-        n,
-        out["A"],
-        el,
-        pk,
-        nbytes,
-        out["iterations"],
-        out["residual"],
-        L,
-        mask,
-        note,
-    )
-    r["threads"], r["runs"] = args.threads[0], f"{el:.2f}"
-    rows.append(r)
-    del out
-    print(f"  tensorly matched done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+    ]
     if tl_default_iters:
+        runs.append(
+            ("tensorly (default)", tl_default_iters, False, f"n_iter_max={tl_default_iters}")
+        )
+    for name, iters, matched, note in runs:
         with blas_setting(args.threads[0]):
             out, el, pk = measure(
-                lambda: run_tensorly(D0, mask, lam, tl_default_iters, False),
-                lambda: run_tensorly(D0, mask, lam, MEM_ITERS, False),
+                lambda it=iters, mt=matched: run_tensorly(D0, mask, lam, it, mt),
+                lambda mt=matched: run_tensorly(D0, mask, lam, MEM_ITERS, mt),
             )
         r = row(
-            "tensorly (default)",
-            n,
-            out["A"],
-            el,
-            pk,
-            nbytes,
-            out["iterations"],
-            out["residual"],
-            L,
-            mask,
-            f"n_iter_max={tl_default_iters}",
+            name, n, out["A"], el, pk, nbytes, out["iterations"], out["residual"], L, mask, note
         )
         r["threads"], r["runs"] = args.threads[0], f"{el:.2f}"
         rows.append(r)
-        print(f"  tensorly default done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+        del out
+        print(f"  {name} done load={os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
     return rows
 
 
