@@ -348,7 +348,7 @@ def mem_refine(wildcards, attempt):
 
 
 def runtime_refine(wildcards, attempt):
-    """Minutes: CPU 9.1 s at D = 1.5 MB, 66 s at 5.9 MB (c auto, repair); 30 s per MB."""
+    """Minutes: CPU 9.1-11 s at D = 1.5 MB, 66-69 s at 5.9 MB (c auto, repair); 30 s a MB."""
     return int((10 + 0.5 * _matrix_mb("high")) * attempt)
 
 
