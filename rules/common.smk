@@ -329,7 +329,7 @@ def mem_matrix(wildcards, attempt):
 # Peak RSS of the whole job per MB of D (the matrix it reads), measured on the faces demo's
 # records tiled to more samples (benchmarks/README.md, "Cluster resources"): restore_rough
 # 7.0 x D (D of 11.8 to 35.4 MB: RPCA's 4.2 x D, the matrix itself, A and E saved, the
-# confidence); refine 14 x D (1.5 to 5.9 MB: it also reads the rough A and E, chooses c by
+# confidence); refine 14 x D (1.5 to 11.8 MB: it also reads the rough A and E, chooses c by
 # held-out restorations and repairs each member with more). Asked for with 1.5x headroom.
 ROUGH_PEAK_PER_D = 7.0
 REFINE_PEAK_PER_D = 14.0
@@ -348,8 +348,10 @@ def mem_refine(wildcards, attempt):
 
 
 def runtime_refine(wildcards, attempt):
-    """Minutes: CPU 9.1-11 s at D = 1.5 MB, 66-69 s at 5.9 MB (c auto, repair); 30 s a MB."""
-    return int((10 + 0.5 * _matrix_mb("high")) * attempt)
+    """Minutes. CPU grows with D x samples (c auto, the repair): 9-11 s at 12 samples (D 1.5
+    MB), 66-69 s at 48 (5.9 MB), 245 s at 96 (11.8 MB), i.e. 0.22-0.24 s per MB x sample
+    beyond 12; asked for as 3 x that."""
+    return int((10 + 0.012 * _matrix_mb("high") * len(SAMPLES)) * attempt)
 
 
 def mem_rpca_high(wildcards, attempt):
