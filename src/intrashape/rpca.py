@@ -351,11 +351,11 @@ def masked_rpca(
 
     **Threads.** Every BLAS call of the solver runs on one thread (``threadpoolctl``; the
     caller's setting is restored on return). With OpenBLAS's default of one thread per core
-    the solver was about 2x slower on two idle cores, and 7x at load 9, than on one thread,
-    although it does the same BLAS work: the per-block products and the residual's ``dot``
-    are too small to split, the n x n ``eigh`` too, the threaded ``syrk`` waits on its
-    partner thread whenever that one is descheduled, and numpy and scipy each load their own
-    OpenBLAS whose idle workers spin beside the element-wise passes. Measurements in
+    the solver was about 2x slower on two nearly idle cores, and 7x at load 6-10, than on one
+    thread, for the same BLAS work: the per-block products and the residual's ``dot`` are too
+    small to split, the n x n ``eigh`` too, and the threaded ``syrk`` waits on its partner
+    thread whenever that one is descheduled (numpy and scipy each load their own OpenBLAS,
+    so two pools of workers compete for the cores). Measurements in
     ``benchmarks/RESULTS_rpca.md``. The results are the same bit for bit.
 
     **Memory.** Four m x n arrays in the working dtype (working copy of D, A, E, Y), the
