@@ -355,7 +355,7 @@ def runtime_refine(wildcards, attempt):
 
 
 def mem_rpca_high(wildcards, attempt):
-    """Masked RPCA of a cluster at high resolution (all samples: an upper bound)."""
+    """verify, c_curve, c_study: masked RPCA of the high-resolution matrix (not re-measured)."""
     return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("high")) * attempt)
 
 
