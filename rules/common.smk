@@ -312,7 +312,8 @@ def mem_template(wildcards, attempt):
 
 def mem_choose_template(wildcards, input, attempt):
     """choose_template holds every normalized sample: their arrays take 2.0 x the (compressed)
-    files (4.0 MB for the faces demo's 1.96 MB; peak 111 MB in all), asked for as 3 x."""
+    files (4.0 MB for the faces demo's 1.96 MB; peak 111 MB in all), asked for as 3 x.
+    """
     return int((BASE_MB + 3 * input.size_mb) * attempt)
 
 
@@ -337,9 +338,7 @@ REFINE_PEAK_PER_D = 14.0
 
 def mem_rpca_rough(wildcards, attempt):
     """Masked RPCA of all samples at the job's resolution (restore_rough runs at both)."""
-    return int(
-        (BASE_MB + 1.5 * ROUGH_PEAK_PER_D * _matrix_mb(wildcards.res)) * attempt
-    )
+    return int((BASE_MB + 1.5 * ROUGH_PEAK_PER_D * _matrix_mb(wildcards.res)) * attempt)
 
 
 def mem_refine(wildcards, attempt):
