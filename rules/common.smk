@@ -359,18 +359,51 @@ def mem_template(wildcards, attempt):
     return int((BASE_MB + 0.05 * template_points("high")) * attempt)
 
 
+def mem_choose_template(wildcards, input, attempt):
+    """choose_template holds every normalized sample: their arrays take 2.0 x the (compressed)
+    files (4.0 MB for the faces demo's 1.96 MB; peak 111 MB in all), asked for as 3 x.
+    """
+    return int((BASE_MB + 3 * input.size_mb) * attempt)
+
+
+def runtime_choose_template(wildcards, attempt):
+    """Minutes: about 1.2 s of CPU a sample (12.6 s at 12 faces, 59.7 s at 48), so 3 s."""
+    return int((10 + 0.05 * len(SAMPLES)) * attempt)
+
+
 def mem_matrix(wildcards, attempt):
     """assemble: D and Omega at both resolutions while they are written."""
     return int((BASE_MB + 3 * (_matrix_mb("low") + _matrix_mb("high"))) * attempt)
 
 
+# Peak RSS of the whole job per MB of D (the matrix it reads), measured on the faces demo's
+# records tiled to more samples (benchmarks/README.md, "Cluster resources"): restore_rough
+# 7.0 x D (D of 11.8 to 35.4 MB: RPCA's 4.2 x D, the matrix itself, A and E saved, the
+# confidence); refine 14 x D (1.5 to 11.8 MB: it also reads the rough A and E, chooses c by
+# held-out restorations and repairs each member with more). Asked for with 1.5x headroom.
+ROUGH_PEAK_PER_D = 7.0
+REFINE_PEAK_PER_D = 14.0
+
+
 def mem_rpca_rough(wildcards, attempt):
     """Masked RPCA of all samples at the job's resolution (restore_rough runs at both)."""
-    return int((BASE_MB + 1.5 * 4.2 * _matrix_mb(wildcards.res)) * attempt)
+    return int((BASE_MB + 1.5 * ROUGH_PEAK_PER_D * _matrix_mb(wildcards.res)) * attempt)
+
+
+def mem_refine(wildcards, attempt):
+    """refine: a cluster's group at high resolution (all samples: an upper bound)."""
+    return int((BASE_MB + 1.5 * REFINE_PEAK_PER_D * _matrix_mb("high")) * attempt)
+
+
+def runtime_refine(wildcards, attempt):
+    """Minutes. CPU grows with D x samples (c auto, the repair): 9-11 s at 12 samples (D 1.5
+    MB), 66-69 s at 48 (5.9 MB), 245 s at 96 (11.8 MB), i.e. 0.22-0.24 s per MB x sample
+    beyond 12; asked for as 3 x that."""
+    return int((10 + 0.012 * _matrix_mb("high") * len(SAMPLES)) * attempt)
 
 
 def mem_rpca_high(wildcards, attempt):
-    """Masked RPCA of a cluster at high resolution (all samples: an upper bound)."""
+    """verify, c_curve, c_study: masked RPCA of the high-resolution matrix (not re-measured)."""
     return int((BASE_MB + 1.5 * 4.2 * _matrix_mb("high")) * attempt)
 
 
