@@ -184,6 +184,24 @@ def cluster_of(wildcards):
     return f"results/refine/cluster_{cluster}.npz"
 
 
+def cluster_truth(wildcards):
+    """The damaged members of a cluster with their undamaged originals (ground truth) and the
+    records that carry an original into the template frame, for the cluster figure."""
+    table = pd.read_csv(
+        checkpoints.cluster.get().output.clusters,
+        sep="\t",
+        dtype={"sample": str},
+        keep_default_na=False,
+    )
+    members = table.loc[table["cluster"] == int(wildcards.cluster), "sample"].tolist()
+    damaged = [s for s in SHEET.damaged if s in members]
+    return {
+        "originals": [SHEET.original_path(s) for s in damaged],
+        "normalized": [f"results/normalized/{s}.npz" for s in damaged],
+        "matched": [f"results/matched/{s}.npz" for s in damaged],
+    }
+
+
 def refined_all(wildcards):
     return [f"results/refine/cluster_{k}.npz" for k in cluster_ids()]
 
@@ -240,11 +258,19 @@ def compare_settings():
     }
 
 
+def matching_example():
+    """The sample of the shape-matching figure (Fig. 20): the first undamaged sample of the
+    sheet that is not the template (else the first that is not the template)."""
+    template = template_id()
+    others = [s for s in SAMPLES if s != template] or [template]
+    return next((s for s in others if s not in SHEET.damaged), others[0])
+
+
 def paper_figures(wildcards):
     """Every figure after the paper that the bundled data can make (target `paper`).
 
     Figs. 7-9 (verification), 11-14 (dendrogram, clusters and restorations), 18 (distance
-    matrix), 19/24 (identifiable regions) and 23 (the RPCA filter).
+    matrix), 19/24 (identifiable regions), 20 (shape matching) and 23 (the RPCA filter).
     """
     verify = [
         f"results/verify/{variant}/{name}.png"
@@ -256,6 +282,7 @@ def paper_figures(wildcards):
         + ["results/verify/c_study.png", "results/verify/c_curve.png"]
         + ["results/figures/dendrogram.png"]
         + cluster_figures(wildcards)
+        + [f"results/figures/matching/{matching_example()}.png"]
         + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]
     )
 

@@ -1,5 +1,5 @@
 # Figures: the dendrogram, inputs beside restorations for every cluster, the per-sample
-# summary and confidence. Each figure is its own rule, so a plotting failure blocks no stage.
+# summary and confidence, and the template matched to one sample (Fig. 20). Each figure is its own rule, so a plotting failure blocks no stage.
 
 
 # Light rules run on the submitting host under a cluster executor (issue 12).
@@ -7,6 +7,7 @@ localrules:
     figure_dendrogram,
     figure_cluster,
     figure_summary,
+    figure_matching,
 
 
 rule figure_dendrogram:
@@ -27,12 +28,15 @@ rule figure_dendrogram:
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        damaged=SHEET.damaged,
     script:
         "../scripts/figure_dendrogram.py"
 
 
 rule figure_cluster:
     input:
+        unpack(cluster_truth),
         refined="results/refine/cluster_{cluster}.npz",
         matrix="results/matrix/high.npz",
         template="results/template/template.npz",
@@ -52,6 +56,9 @@ rule figure_cluster:
     resources:
         mem_mb=mem_inputs,
         runtime=10,
+    params:
+        damaged=SHEET.damaged,
+        merge=config["restore"]["merge"],
     script:
         "../scripts/figure_cluster.py"
 
@@ -102,3 +109,28 @@ rule figure_confidence:
         runtime=runtime_inputs,
     script:
         "../scripts/figure_confidence.py"
+
+
+rule figure_matching:
+    input:
+        template="results/template/template.npz",
+        normalized="results/normalized/{sample}.npz",
+        matched="results/matched/{sample}.npz",
+        code=code_for("scripts/figure_matching.py"),
+    output:
+        report(
+            "results/figures/matching/{sample}.png",
+            caption="../report/matching.rst",
+            category="Correspondence",
+            labels={"sample": "{sample}"},
+        ),
+    log:
+        "results/logs/figures/matching_{sample}.log",
+    conda:
+        "../envs/intrashape.yaml"
+    threads: 1
+    resources:
+        mem_mb=mem_inputs,
+        runtime=10,
+    script:
+        "../scripts/figure_matching.py"

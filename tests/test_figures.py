@@ -82,6 +82,13 @@ def test_dendrogram(tmp_path):
     orange = np.all(np.abs(rgb.astype(int) - [255, 127, 14]) < 30, axis=2).sum()
     assert blue > 50 and orange > 50
     _check_png(figures.plot_dendrogram(Z, ids, tmp_path / "d2.png", orientation="left"))
+    hurt = np.zeros(10, bool)
+    hurt[[1, 7]] = True
+    _check_png(
+        figures.plot_dendrogram(Z, ids, tmp_path / "d3.png", clusters=clusters, damaged=hurt)
+    )
+    with pytest.raises(ValueError, match="damaged"):
+        figures.plot_dendrogram(Z, ids, tmp_path / "bad.png", damaged=hurt[:-1])
     with pytest.raises(ValueError, match="labels"):
         figures.plot_dendrogram(Z, ids[:-1], tmp_path / "bad.png")
     with pytest.raises(ValueError, match="clusters"):
@@ -122,6 +129,57 @@ def test_gallery_wraps_and_2d(tmp_path):
     # red null points are drawn
     red = (rgb[..., 0] > 180) & (rgb[..., 1] < 80) & (rgb[..., 2] < 80)
     assert red.sum() > 20
+
+
+def _green(rgb):
+    """Greenish pixels: the fill of the truth row (engine.TRUTH_RGB)."""
+    r, g, b = (rgb[..., i].astype(int) for i in range(3))
+    return (g > r + 15) & (g > b + 15)
+
+
+def test_gallery_marks_damaged_and_draws_truth_row(tmp_path):
+    c = _circles(3)
+    masks = np.ones(c.shape[:2], bool)
+    masks[0, 10:20] = False
+    plain = _check_png(
+        figures.plot_cluster_gallery(["a", "b", "c"], c, masks, c, tmp_path / "p.png")
+    )
+    out = figures.plot_cluster_gallery(
+        ["a", "b", "c"],
+        c,
+        masks,
+        c,
+        tmp_path / "t.png",
+        damaged=np.array([True, False, False]),
+        truth=[(c[0] * 1.05, None), None, None],
+        restored_label="exported",
+    )
+    rgb = _check_png(out)
+    assert rgb.shape[0] > plain.shape[0] + 100  # a third row: the truth
+    assert _green(rgb).sum() > 200 and _green(plain).sum() == 0
+    with pytest.raises(ValueError, match="truth"):
+        figures.plot_cluster_gallery(["a", "b", "c"], c, masks, c, tmp_path / "x.png", truth=[None])
+    with pytest.raises(ValueError, match="damaged"):
+        figures.plot_cluster_gallery(
+            ["a", "b", "c"], c, masks, c, tmp_path / "x.png", damaged=np.array([1, 0, 0])
+        )
+
+
+def test_gallery_truth_mesh_with_its_own_triangles(tmp_path, sphere):
+    pts, faces = sphere
+    obs = np.stack([pts, pts])
+    masks = np.ones(obs.shape[:2], bool)
+    big = trimesh.creation.icosphere(subdivisions=3)
+    out = figures.plot_cluster_gallery(
+        ["p", "q"],
+        obs,
+        masks,
+        obs,
+        tmp_path / "m.png",
+        faces=faces,
+        truth=[None, (np.asarray(big.vertices), np.asarray(big.faces))],
+    )
+    _check_png(out)
 
 
 def test_gallery_cloud_and_side(tmp_path, sphere):
@@ -301,3 +359,38 @@ def test_draw_shape_y_down_for_2d():
     y0, y1 = ax.get_ylim()
     plt.close(fig)
     assert y0 > y1  # image coordinates: y axis inverted
+
+
+def test_matching_draws_both_shapes_and_the_pairs(tmp_path):
+    t = np.linspace(0, 2 * np.pi, 80, endpoint=False)
+    template = np.column_stack([np.cos(t), np.sin(t)])
+    sample = np.column_stack([1.3 * np.cos(t + 0.02), 0.8 * np.sin(t + 0.02)]) + 0.1
+    partners = np.column_stack([1.3 * np.cos(t), 0.8 * np.sin(t)]) + 0.1
+    observed = np.ones(80, bool)
+    observed[:8] = False
+    rgb = _check_png(
+        figures.plot_matching(
+            template, sample, partners, observed, tmp_path / "m.png", names=("t", "s")
+        )
+    )
+    assert rgb.shape[1] > 2.5 * rgb.shape[0]  # five panels side by side
+    blue = np.all(np.abs(rgb.astype(int) - [31, 119, 180]) < 30, axis=2).sum()
+    red = np.all(np.abs(rgb.astype(int) - [214, 39, 40]) < 30, axis=2).sum()
+    assert blue > 100 and red > 100
+    with pytest.raises(ValueError, match="partners"):
+        figures.plot_matching(template, sample, partners[:5], observed, tmp_path / "x.png")
+
+
+def test_matching_3d_mesh(tmp_path, sphere):
+    pts, faces = sphere
+    obs = pts[:, 0] < 0.7
+    out = figures.plot_matching(
+        pts,
+        pts * 1.1,
+        pts * 1.05,
+        obs,
+        tmp_path / "m3.png",
+        template_faces=faces,
+        sample_faces=faces,
+    )
+    _check_png(out)

@@ -2,9 +2,10 @@
 
 ``engine`` draws shapes (meshes, clouds, contours, null points) and writes size-capped PNGs;
 one module per family of figures builds on it: ``clustering`` (dendrogram), ``restoration``
-(cluster galleries, summary, confidence), ``verification`` (error bars, overviews, the c
-study and curve) and ``comparison`` (distance matrix, embeddings, Alg. 3's matrices and
-regions). Every public name is importable from ``intrashape.figures``.
+(cluster galleries, summary, confidence), ``correspondence`` (a template matched to a sample,
+Fig. 20), ``verification`` (error bars, overviews, the c study and curve) and ``comparison``
+(distance matrix, embeddings, Alg. 3's matrices and regions). Every public name is importable
+from ``intrashape.figures``.
 """
 
 from intrashape.figures.clustering import plot_dendrogram
@@ -15,6 +16,7 @@ from intrashape.figures.comparison import (
     plot_filter_effect,
     plot_regions,
 )
+from intrashape.figures.correspondence import plot_matching
 from intrashape.figures.engine import draw_shape
 from intrashape.figures.restoration import (
     plot_cluster_gallery,
@@ -38,6 +40,7 @@ __all__ = [
     "plot_embeddings",
     "plot_error_curve",
     "plot_filter_effect",
+    "plot_matching",
     "plot_parameter_study",
     "plot_regions",
     "plot_restoration_summary",

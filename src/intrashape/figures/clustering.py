@@ -22,6 +22,7 @@ def plot_dendrogram(
     clusters=None,
     title="Hierarchy of the roughly restored samples",
     orientation: str = "top",
+    damaged=None,
 ):
     """Plot a hierarchical clustering tree (the paper's Figs. 11-12).
 
@@ -43,6 +44,9 @@ def plot_dendrogram(
     orientation : {"top", "left"}
         ``"top"``: root on top, leaves along the bottom; ``"left"``: leaves on the right
         (readable for many samples).
+    damaged : (n_samples,) bool array or None
+        Samples known to be synthetically damaged copies: their leaf labels get a ``*`` and
+        the legend says so.
 
     Returns
     -------
@@ -68,6 +72,12 @@ def plot_dendrogram(
         raise ValueError(f"orientation must be 'top' or 'left', got {orientation!r}")
     if cut_height is not None and not np.isfinite(cut_height):
         raise ValueError(f"cut_height must be finite, got {cut_height}")
+    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
+    if hurt.shape != (n,) or hurt.dtype != bool:
+        raise ValueError(
+            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
+        )
+    labels = [f"{s}*" if d else s for s, d in zip(labels, hurt, strict=True)]
 
     leaf_colour = {}
     link_colour_func = None
@@ -121,10 +131,15 @@ def plot_dendrogram(
         handles.append(
             Line2D([], [], color="0.2", linestyle="--", label=f"cut at {cut_height:.3g}")
         )
+    if hurt.any():
+        handles.append(
+            Line2D([], [], linestyle="none", marker="$*$", color="0.2", label="* damaged copy")
+        )
+    axis_label = "linkage distance of the shape vectors (template RMS radii)"
     if orientation == "top":
-        ax.set_ylabel("linkage distance")
+        ax.set_ylabel(axis_label)
     else:
-        ax.set_xlabel("linkage distance")
+        ax.set_xlabel(axis_label)
     for side in ("top", "right"):
         ax.spines[side].set_visible(False)
     if handles:

@@ -43,6 +43,7 @@ DPI = 120
 MAX_BYTES = 1_000_000
 SURFACE_RGB = (0.86, 0.82, 0.74)  # light stone
 RESTORED_RGB = (0.74, 0.82, 0.90)  # light blue-grey, for restored outputs
+TRUTH_RGB = (0.55, 0.80, 0.50)  # light green, for known undamaged originals (ground truth)
 NULL_RGB = (0.85, 0.1, 0.1)
 LINE_RGB = (0.1, 0.1, 0.1)
 _VIEWS = ("front", "side")
@@ -348,7 +349,9 @@ def _shape_grid(
 ):
     """Draw ``panels`` (rows of (points, mask, colour) or None) on a grid laid out in inches.
 
-    ``note``: a line of explanation (e.g. of the marks) under the grid.
+    A panel may carry a fourth element, its own triangles (e.g. an original scan drawn beside
+    shapes on the template's triangles); otherwise ``faces`` applies. ``note``: a line of
+    explanation (e.g. of the marks) under the grid.
     """
     n_rows = len(panels)
     if limits is None:
@@ -373,7 +376,7 @@ def _shape_grid(
             lines = max((str(t).count("\n") + 1 for t in col_titles[r] if t), default=0)
         title_h.append(0.05 + 0.17 * lines)
     fig_w = left + n_cols * (w + gap)
-    bottom = 0.3 if note else 0.0
+    bottom = 0.12 + 0.16 * (note.count("\n") + 1) if note else 0.0
     fig_h = top + sum(title_h) + n_rows * (h + gap) + bottom
     fig = plt.figure(figsize=(fig_w, fig_h))
     y = fig_h - top
@@ -385,11 +388,11 @@ def _shape_grid(
                 continue
             x = left + c * (w + gap)
             ax = fig.add_axes((x / fig_w, y / fig_h, w / fig_w, h / fig_h))
-            pts, mask, colour = p
+            pts, mask, colour = p[:3]
             draw_shape(
                 ax,
                 pts,
-                faces=faces,
+                faces=p[3] if len(p) > 3 else faces,
                 mask=mask,
                 view=view,
                 color=colour,

@@ -10,6 +10,7 @@ from matplotlib.patches import Patch
 from intrashape.figures.engine import (
     RESTORED_RGB,
     SURFACE_RGB,
+    TRUTH_RGB,
     _limits,
     _panel_size,
     _save,
@@ -38,6 +39,10 @@ def plot_cluster_gallery(
     view: str = "front",
     max_columns: int = 12,
     null_style: str = "auto",
+    damaged=None,
+    truth=None,
+    restored_label: str = "restored",
+    restored_note: str = "the masked-RPCA restorations (Eq. 15)",
 ):
     """Plot the inputs and restorations of one cluster (the paper's Figs. 13-14).
 
@@ -64,6 +69,16 @@ def plot_cluster_gallery(
     null_style : {"auto", "omit", "points", "red"}
         How null points of the inputs are shown (default: omitted on meshes, so the hole shows
         the background; red dots on contours and clouds).
+    damaged : (n_samples,) bool array or None
+        Samples known to be damaged copies; their column titles say so.
+    truth : sequence of length n_samples of None or (points, faces), or None
+        Known undamaged originals (ground truth) in the same frame as the shapes, drawn in a
+        third row under the restorations; ``faces`` None for contours and clouds. A sample
+        without one leaves its panel empty; no row is drawn when no sample has one.
+    restored_label : str
+        Row label of the restorations.
+    restored_note : str
+        What the restored row shows, for the note under the grid.
 
     Returns
     -------
@@ -73,7 +88,7 @@ def plot_cluster_gallery(
     Notes
     -----
     Top row of each pair: the columns of D with Omega (Eqs. 12-14); bottom row: the
-    restorations (columns of A, Eq. 15).
+    restorations (e.g. the columns of A, Eq. 15, or the exported repaired shapes).
     """
     obs = check_stack(observed, "observed", finite=False)
     res = check_stack(restored, "restored", finite=False)
@@ -92,6 +107,12 @@ def plot_cluster_gallery(
     check_view(view)
     if max_columns < 1:
         raise ValueError(f"max_columns must be >= 1, got {max_columns}")
+    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
+    if hurt.shape != (n,) or hurt.dtype != bool:
+        raise ValueError(
+            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
+        )
+    truth = _truth_panels(truth, n, dim)
     n_cols = min(n, max_columns)
     style = "omit" if null_style == "auto" and faces is not None else null_style
     if style == "omit":
@@ -103,15 +124,37 @@ def plot_cluster_gallery(
             "red dots: null points (template points with no partner within match.max_distance), "
             "drawn where D holds them: on the sample's bounding box (match.substitute)"
         )
-    note += "; bottom rows: the masked-RPCA restorations (Eq. 15)"
+    note += f"\n'{restored_label}' rows: {restored_note}"
+    if hurt.any():
+        note += "\n(damaged): a synthetically damaged copy (damage.samples) entered the group"
+    if any(t is not None for t in truth):
+        note += (
+            "; 'truth' rows: its undamaged original, never seen by the restoration, in the same"
+            " frame"
+        )
+    note += "\nall shapes in the template frame, in template RMS radii (one scale for all panels)"
     panels, labels, titles = [], [], []
     for start in range(0, n, n_cols):
         idx = range(start, min(start + n_cols, n))
         panels.append([(obs[j], m[j], SURFACE_RGB) for j in idx])
         panels.append([(res[j], None, RESTORED_RGB) for j in idx])
-        labels += ["input", "restored"]
-        titles.append([f"{ids[j]}\n{100 * (1 - m[j].mean()):.0f}% missing" for j in idx])
+        labels += ["input", restored_label]
+        titles.append(
+            [
+                f"{ids[j]}{' (damaged)' if hurt[j] else ''}\n{100 * (1 - m[j].mean()):.0f}% missing"
+                for j in idx
+            ]
+        )
         titles.append([None] * len(idx))
+        if any(truth[j] is not None for j in idx):
+            panels.append(
+                [
+                    None if truth[j] is None else (*truth[j][:1], None, TRUTH_RGB, truth[j][1])
+                    for j in idx
+                ]
+            )
+            labels.append("truth")
+            titles.append([None] * len(idx))
     return _shape_grid(
         panels,
         path,
@@ -124,6 +167,23 @@ def plot_cluster_gallery(
         null_style=null_style,
         note=note,
     )
+
+
+def _truth_panels(truth, n: int, dim: int) -> list:
+    """``truth`` as a list of n entries None or (points, faces), validated."""
+    if truth is None:
+        return [None] * n
+    truth = list(truth)
+    if len(truth) != n:
+        raise ValueError(f"truth must have one entry per sample ({n}), got {len(truth)}")
+    out = []
+    for j, t in enumerate(truth):
+        if t is None:
+            out.append(None)
+            continue
+        pts = shape_points(t[0], f"truth[{j}]", dim=dim)
+        out.append((pts, mesh_faces(t[1], dim, len(pts))))
+    return out
 
 
 def plot_restoration_summary(

@@ -2,50 +2,137 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from intrashape.artifacts import (
     ClusterRecord,
+    MatchRecord,
     MatrixRecord,
+    NormalizedShape,
     RefinementRecord,
     RestoredRecord,
     TemplateRecord,
 )
 from intrashape.figures.clustering import plot_dendrogram
+from intrashape.figures.correspondence import plot_matching
 from intrashape.figures.restoration import (
     plot_cluster_gallery,
     plot_confidence,
     plot_restoration_summary,
 )
+from intrashape.io import Shape
 from intrashape.matrix import point_mask, unstack
 
-__all__ = ["cluster_figure", "confidence_figure", "dendrogram_figure", "summary_figure"]
+__all__ = [
+    "cluster_figure",
+    "confidence_figure",
+    "dendrogram_figure",
+    "matching_figure",
+    "summary_figure",
+    "truth_in_template_frame",
+]
 
 
-def dendrogram_figure(clusters: ClusterRecord, path) -> str:
-    """The dendrogram of the rough restorations with the cut (Figs. 11-12)."""
+def dendrogram_figure(clusters: ClusterRecord, path, *, damaged=()) -> str:
+    """The dendrogram of the rough restorations with the cut (Figs. 11-12).
+
+    ``damaged``: ids of synthetically damaged samples, marked with a ``*``.
+    """
+    leaves = list(clusters.leaves)
     return plot_dendrogram(
         clusters.linkage,
-        list(clusters.leaves),
+        leaves,
         path,
         cut_height=clusters.cut_height,
         clusters=clusters.leaf_clusters,
+        damaged=np.array([s in set(damaged) for s in leaves], dtype=bool),
     )
 
 
 def cluster_figure(
-    refined: RefinementRecord, matrix: MatrixRecord, template: TemplateRecord, cluster, path
+    refined: RefinementRecord,
+    matrix: MatrixRecord,
+    template: TemplateRecord,
+    cluster,
+    path,
+    *,
+    merge: bool = True,
+    damaged=(),
+    truth=None,
 ) -> str:
-    """A cluster's matched inputs above their restorations (Figs. 13-14)."""
+    """A cluster's matched inputs above their exported restorations (Figs. 13-14).
+
+    The restored row is what export writes (``results/restored/{sample}.npz``), in the
+    template frame: the repaired shape with ``merge`` (``restore.merge``), else the low-rank
+    estimate A. ``damaged``: ids of synthetically damaged samples; ``truth``: sample id ->
+    its undamaged original in the template frame (:func:`truth_in_template_frame`).
+    """
     cols = matrix.columns(refined.sample_ids)
+    ids = refined.sample_ids.tolist()
+    truth = truth or {}
+    shown = refined.repaired if merge else refined.A
+    what = (
+        "the exported shapes (results/restored/{sample}.npz: measured where it fits the group,"
+        " damaged regions repaired)"
+        if merge
+        else "the exported shapes (results/restored/{sample}.npz: the low-rank estimate A, Eq. 15)"
+    )
     return plot_cluster_gallery(
-        refined.sample_ids.tolist(),
+        ids,
         unstack(matrix.D[:, cols], matrix.dim),
         point_mask(matrix.observed[:, cols], matrix.dim),
-        unstack(refined.A, matrix.dim),
+        unstack(shown, matrix.dim),
         path,
         faces=template.high_faces,
-        title=f"Cluster {cluster}: inputs above restorations",
+        title=f"Cluster {cluster}: inputs above their exported restorations",
+        damaged=np.array([s in set(damaged) for s in ids], dtype=bool),
+        truth=[truth.get(s) for s in ids],
+        restored_label="exported",
+        restored_note=what,
+    )
+
+
+MAX_TRUTH_TRIANGLES = 100_000
+
+
+def truth_in_template_frame(
+    original: Shape, normalized: NormalizedShape, matched: MatchRecord
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """A damaged sample's undamaged original carried into the template frame, for figures.
+
+    The damaged copy keeps the original's coordinates, so the sample's normalisation and
+    alignment (input -> normalised -> template frame) apply to the original as well. A mesh
+    of more than :data:`MAX_TRUTH_TRIANGLES` triangles is drawn as its vertices.
+    """
+    to_template = matched.transform.compose(normalized.transform)
+    faces = original.faces
+    if faces is not None and len(faces) > MAX_TRUTH_TRIANGLES:
+        faces = None
+    return to_template.apply(original.points), faces
+
+
+def matching_figure(
+    template: TemplateRecord, normalized: NormalizedShape, matched: MatchRecord, sample: str, path
+) -> str:
+    """The template matched to one sample (Fig. 20).
+
+    Both shapes, before and after matching, and the correspondence drawn as lines, from the
+    sample's match record.
+    """
+    faces = normalized.faces
+    if faces is not None and len(faces) > MAX_TRUTH_TRIANGLES:
+        faces = None
+    return plot_matching(
+        template.high_points,
+        matched.transform.apply(normalized.points),
+        matched.high_points,
+        matched.high_observed,
+        path,
+        template_faces=template.high_faces,
+        sample_faces=faces,
+        names=(template.sample, sample),
+        title=f"Shape matching: template {template.sample} to {sample} (Fig. 20)",
     )
 
 
