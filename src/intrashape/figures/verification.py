@@ -33,6 +33,7 @@ def plot_verification_bars(
     *,
     title="Verification: error against ground truth",
     ylabel="mean displacement to ground truth (RMS radii)",
+    xlabel="sample",
 ):
     """Plot grouped bars of the verification error per sample and method (the paper's Fig. 8).
 
@@ -42,8 +43,8 @@ def plot_verification_bars(
         Columns ``sample``, ``method``, ``error``; one row per (sample, method).
     path : str or path-like
         Output PNG.
-    title, ylabel : str
-        Figure title and y label.
+    title, ylabel, xlabel : str
+        Figure title and axis labels.
 
     Returns
     -------
@@ -91,7 +92,7 @@ def plot_verification_bars(
     rot = 90 if n > 10 or max(map(len, samples)) > 6 else 0
     ax.set_xticks(x, samples, rotation=rot, fontsize=8)
     ax.set_xlim(-0.6, n - 0.4)
-    ax.set_xlabel("sample")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.spines[["top", "right"]].set_visible(False)
     ax.grid(axis="y", alpha=0.3)
@@ -103,7 +104,15 @@ def plot_verification_bars(
 
 
 def plot_verification_overview(
-    rows, path, *, faces=None, column_titles=None, view="front", title=None, null_style="auto"
+    rows,
+    path,
+    *,
+    faces=None,
+    column_titles=None,
+    view="front",
+    title=None,
+    null_style="auto",
+    note=None,
 ):
     """Plot originals, damaged inputs and each method's output side by side (the paper's Fig. 7).
 
@@ -123,6 +132,8 @@ def plot_verification_overview(
         Projection of 3D shapes.
     title : str or None
         Figure title.
+    note : str or None
+        Explanation under the grid (what the rows, columns and marks are).
     null_style : {"auto", "omit", "points", "red"}
         How null points (mask False) are shown.
 
@@ -177,6 +188,7 @@ def plot_verification_overview(
         col_titles=titles,
         title=title,
         null_style=null_style,
+        note=note,
     )
 
 

@@ -84,11 +84,13 @@ def verify(
         original=names[result.errors["original"].to_numpy()],
     )
     log.info("\n%s", result.summary().to_string())
-    shown = errors[errors["method"] != "input"]
+    shown = errors[errors["method"] != "input"].replace({"method": METHOD_NAMES})
     plot_verification_bars(
         shown[["sample", "method", "error"]],
         bars,
-        title=f"Verification ({variant}): mean displacement to ground truth",
+        title=f"Verification ({variant}: {VARIANT_NOTES[variant]}): mean displacement to the truth",
+        ylabel="mean displacement to the truth\n(template RMS radii)",
+        xlabel="damaged copy (original ~ copy number)",
     )
     methods = [m for m in METHODS if m != "input"]
     rows = []
@@ -102,9 +104,29 @@ def verify(
         rows,
         overview,
         faces=template.high_faces,
-        column_titles=["original", "damaged input", *methods],
+        column_titles=["original (truth)", "damaged input", *(METHOD_NAMES[m] for m in methods)],
+        title=f"Verification ({variant}): one damaged copy of each original, restored (Fig. 7)",
+        note=(
+            f"{variant}: {VARIANT_NOTES[variant]}; damaged input: a cut of verify.fraction of the"
+            " points, holes/red = null points\nall shapes in the template frame (template RMS"
+            " radii); errors per copy in errors.png and errors.tsv"
+        ),
     )
     return errors
+
+
+METHOD_NAMES = {
+    "rpca": "plain RPCA (Eq. 7)",
+    "masked_rpca": "masked RPCA (Eq. 15)",
+    "mean": "group mean",
+    "pca": "PCA completion",
+    "input": "damaged input",
+}
+VARIANT_NOTES = {
+    "paper": "the group holds every original and copy",
+    "held_out": "the copy's own original left out",
+    "isolated": "own original and sibling copies left out",
+}
 
 
 def c_curve(
@@ -146,9 +168,9 @@ def c_curve(
         list(c_values),
         curves.loc[methods, list(c_values)].to_numpy(),
         figure,
-        labels=methods,
+        labels=[METHOD_NAMES[m] for m in methods],
         title="Verification error against c (held-out originals)",
-        ylabel="mean displacement to the truth (RMS radii)",
+        ylabel="mean displacement to the truth (template RMS radii)",
     )
     return study.table
 
@@ -192,4 +214,6 @@ def c_study(
         sample_ids=matrix.sample_ids[shown].tolist(),
         inputs=unstack(matrix.D[:, shown], matrix.dim),
         input_masks=point_mask(matrix.observed[:, shown], matrix.dim),
+        title="The most incomplete samples restored by masked RPCA with several c (Fig. 9;"
+        " lambda = c / sqrt(max(m, n)))",
     )
