@@ -27,7 +27,8 @@ UNIT = "template RMS radii"
 _REGION_COLOURS = plt.get_cmap("tab10").colors
 
 
-def _marked(ids, damaged):
+def marked_ids(ids, damaged):
+    """Ids with a ``*`` on the damaged ones, and ``damaged`` as a bool array (None: none)."""
     damaged = np.zeros(len(ids), bool) if damaged is None else np.asarray(damaged, bool)
     return [f"{s}*" if d else s for s, d in zip(ids, damaged, strict=True)], damaged
 
@@ -60,7 +61,7 @@ def plot_distance_matrix(distance, ids, linkage, path, *, damaged=None, unit=UNI
     n = D.shape[0]
     if D.shape != (n, n):
         raise ValueError(f"distance must be square, got shape {D.shape}")
-    names, _ = _marked(check_ids(ids, n, "ids"), damaged)
+    names, _ = marked_ids(check_ids(ids, n, "ids"), damaged)
     size = float(np.clip(0.22 * n + 2.5, 4.5, 12))
     fig = plt.figure(figsize=(size + 1.4, size + 1.2))
     ax_tree = fig.add_axes((0.16, 0.80, 0.64, 0.13))
@@ -140,7 +141,7 @@ def plot_embeddings(embeddings, clusters, labels, path, *, ids=None, damaged=Non
     clusters = np.asarray(clusters)
     labels = np.asarray(labels, dtype=str)
     n = clusters.size
-    names, damaged = _marked(check_ids(ids, n, "ids"), damaged)
+    names, damaged = marked_ids(check_ids(ids, n, "ids"), damaged)
     has_labels = np.any(labels != "")
     n_cols = 2 if has_labels else 1
     fig, axes = plt.subplots(
@@ -171,6 +172,9 @@ def plot_embeddings(embeddings, clusters, labels, path, *, ids=None, damaged=Non
             ax.set_xlabel(axis.format(1), fontsize=8)
             ax.set_ylabel(axis.format(2), fontsize=8)
             ax.tick_params(labelsize=7)
+            # plain tick values: an offset such as "1e-6 - 1.10479" is unreadable (a nearly
+            # constant component)
+            ax.ticklabel_format(axis="both", style="plain", useOffset=False)
     fig.suptitle(title or "Low-dimensional shape representations (Sec. 5)", fontsize=12)
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     return _save(fig, path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from intrashape.artifacts import ComparisonRecord
 from intrashape.figures.comparison import (
     UNIT,
+    marked_ids,
     plot_biclusters,
     plot_distance_matrix,
     plot_embeddings,
@@ -16,6 +17,16 @@ from intrashape.validate import check_choice
 __all__ = ["FIGURES", "comparison_figure"]
 
 _PARTS = {"none": "D (no filter)", "A": "A, the low-rank part (paper)", "E": "E, the sparse part"}
+
+
+def _names(rec: ComparisonRecord) -> list[str]:
+    """Sample ids, the synthetically damaged ones marked with a ``*``."""
+    return marked_ids(rec.sample_ids.tolist(), rec.damaged)[0]
+
+
+def _star(rec: ComparisonRecord) -> str:
+    """The title's note on the ``*``, when a sample is damaged."""
+    return "\n* = synthetically damaged, then restored" if rec.damaged.any() else ""
 
 
 def _regions(rec: ComparisonRecord):
@@ -59,7 +70,12 @@ def _filter(rec: ComparisonRecord, path):
     ]
     if rec.filter_part != "none":
         panels.insert(1, (f"filtered: {_PARTS[rec.filter_part]}", rec.filtered))
-    return plot_filter_effect(panels, path, ids=rec.sample_ids.tolist())
+    return plot_filter_effect(
+        panels,
+        path,
+        ids=_names(rec),
+        title="Effect of the RPCA filter on the displacement matrix (Fig. 23)" + _star(rec),
+    )
 
 
 def _biclusters(rec: ComparisonRecord, path):
@@ -69,7 +85,8 @@ def _biclusters(rec: ComparisonRecord, path):
         rec.column_labels,
         _regions(rec),
         path,
-        ids=rec.sample_ids.tolist(),
+        ids=_names(rec),
+        title="Binary matrix reordered by cross-associations (Fig. 24)" + _star(rec),
     )
 
 
@@ -79,8 +96,9 @@ def _shapes(rec: ComparisonRecord, path):
         _regions(rec),
         path,
         shapes=rec.points,
-        ids=rec.sample_ids.tolist(),
+        ids=_names(rec),
         faces=rec.faces,
+        title="Identifiable regions (Alg. 3; Figs. 19, 24)" + _star(rec),
     )
 
 
