@@ -110,6 +110,17 @@ def test_2d_run_writes_every_output(butterfly_run):
     for fig in ["dendrogram.png", "summary.png", "clusters/cluster_1.png", "confidence/b3.png"]:
         img = grey(res / "figures" / fig)
         assert img.shape[1] > 200 and img.std() > 5
+    # the cluster figure shows b3's undamaged original (green truth row) under its restoration
+    with Image.open(res / "figures" / "clusters" / "cluster_1.png") as image:
+        r, g, b = np.asarray(image.convert("RGB")).astype(int).transpose(2, 0, 1)
+    assert ((g > r + 15) & (g > b + 15)).sum() > 500
+
+
+def test_2d_run_draws_the_shape_matching_figure(butterfly_run):
+    workdir, _ = butterfly_run
+    snakemake(workdir, "results/figures/matching/b2.png")
+    img = grey(workdir / "results" / "figures" / "matching" / "b2.png")
+    assert img.shape[1] > 2.5 * img.shape[0] and img.std() > 5  # five panels side by side
 
 
 def test_2d_run_compares_the_restored_shapes(butterfly_run):
@@ -155,6 +166,7 @@ def test_2d_damaged_butterfly_is_restored_closer_to_its_original(butterfly_run):
     assert row["missing_fraction"] > 0.03
     assert row["after_missing"] < 0.5 * row["before_missing"]
     assert row["after_all"] < row["before_all"]
+    assert row["unit"] == "px"  # image silhouettes: distances in pixels
 
 
 def jobs_by_rule(dry_run_stdout):

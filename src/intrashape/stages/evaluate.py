@@ -10,7 +10,7 @@ from intrashape.artifacts import RestoredRecord, TemplateRecord
 from intrashape.evaluate import restoration_error
 from intrashape.io import Shape
 
-__all__ = ["evaluate"]
+__all__ = ["evaluate", "input_unit"]
 
 LOG = logging.getLogger("intrashape")
 
@@ -28,8 +28,9 @@ def evaluate(
     Returns
     -------
     pandas.DataFrame
-        One row per sample: ``sample`` and the keys of
-        :func:`intrashape.evaluate.restoration_error`.
+        One row per sample: ``sample``, the keys of
+        :func:`intrashape.evaluate.restoration_error` and, last, ``unit``: the unit of its
+        distances (:func:`input_unit`).
     """
     rows = []
     for sample, rec, truth, broken in zip(samples, restored, originals, damaged, strict=True):
@@ -41,7 +42,16 @@ def evaluate(
             damaged_faces=broken.faces,
             restored_faces=template.high_faces,
         )
-        row = {"sample": sample, **errors}
+        row = {"sample": sample, **errors, "unit": input_unit(truth)}
         log.info("%s", row)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def input_unit(shape: Shape) -> str:
+    """The unit of distances in a shape's input coordinates.
+
+    ``px`` for an image silhouette, else ``input units`` (the coordinates of the file: about
+    mm for the demo faces).
+    """
+    return "px" if shape.kind == "silhouette" else "input units"
