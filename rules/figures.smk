@@ -81,6 +81,8 @@ rule figure_summary:
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        damaged=SHEET.damaged,
     script:
         "../scripts/figure_summary.py"
 

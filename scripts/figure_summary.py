@@ -14,4 +14,4 @@ rule_logger(snakemake.log[0], "figure_summary")
 table = pd.read_csv(
     snakemake.input.summary, sep="\t", dtype={"sample": str}, keep_default_na=False, na_values=[""]
 )
-summary_figure(table, snakemake.output[0])
+summary_figure(table, snakemake.output[0], damaged=snakemake.params.damaged)

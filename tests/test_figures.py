@@ -238,6 +238,16 @@ def test_restoration_summary(tmp_path):
     )
     red = (rgb[..., 0] > 180) & (rgb[..., 1] < 80) & (rgb[..., 2] < 80)
     assert red.sum() > 100
+    hurt = np.array([1, 0, 0, 0, 0, 1, 0], bool)
+    _check_png(
+        figures.plot_restoration_summary(
+            ids, rng.random(7) * 0.5, rng.random(7), flagged, tmp_path / "d.png", damaged=hurt
+        )
+    )
+    with pytest.raises(ValueError, match="damaged"):
+        figures.plot_restoration_summary(
+            ids, rng.random(7), rng.random(7), flagged, tmp_path / "x.png", damaged=hurt[:2]
+        )
     with pytest.raises(ValueError, match="residual"):
         figures.plot_restoration_summary(
             ids, rng.random(7), rng.random(6), flagged, tmp_path / "x.png"

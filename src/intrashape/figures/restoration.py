@@ -187,7 +187,15 @@ def _truth_panels(truth, n: int, dim: int) -> list:
 
 
 def plot_restoration_summary(
-    sample_ids, missing_fraction, residual, flagged, path, *, title="Restoration summary"
+    sample_ids,
+    missing_fraction,
+    residual,
+    flagged,
+    path,
+    *,
+    title="Restoration summary",
+    damaged=None,
+    flag_meaning="flagged",
 ):
     """Plot, per sample, the missing fraction and the relative residual, flagged ones marked.
 
@@ -206,6 +214,10 @@ def plot_restoration_summary(
         Output PNG.
     title : str
         Figure title (the flagged ids are appended).
+    damaged : (n_samples,) bool array or None
+        Synthetically damaged copies: their labels get a ``*``, explained in the legend.
+    flag_meaning : str
+        Legend text saying why a sample is flagged.
 
     Returns
     -------
@@ -227,6 +239,12 @@ def plot_restoration_summary(
     if fl.shape != (n,) or fl.dtype != bool:
         raise ValueError(f"flagged must be a bool array of shape ({n},), got {fl.dtype} {fl.shape}")
     ids = check_ids(sample_ids, n)
+    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
+    if hurt.shape != (n,) or hurt.dtype != bool:
+        raise ValueError(
+            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
+        )
+    names = [f"{s}*" if d else s for s, d in zip(ids, hurt, strict=True)]
     if np.any((mf < 0) | (mf > 1)):
         raise ValueError("missing_fraction must lie in [0, 1]")
     x = np.arange(n)
@@ -240,7 +258,7 @@ def plot_restoration_summary(
     a2.bar(x, rs, color=colours, edgecolor=np.where(fl, "black", "none"))
     a2.set_ylabel("relative residual\n||E|| / ||D|| (unitless)")
     a2.set_ylim(0, max(1e-12, float(np.nanmax(rs))) * 1.1 if np.isfinite(rs).any() else 1)
-    a2.set_xticks(x, ids, rotation=90 if n > 8 or max(map(len, ids)) > 6 else 0, fontsize=8)
+    a2.set_xticks(x, names, rotation=90 if n > 8 or max(map(len, names)) > 6 else 0, fontsize=8)
     for t, f in zip(a2.get_xticklabels(), fl, strict=True):
         if f:
             t.set_color(hot)
@@ -248,13 +266,18 @@ def plot_restoration_summary(
     for ax in (a1, a2):
         ax.spines[["top", "right"]].set_visible(False)
         ax.grid(axis="y", alpha=0.3)
-    names = [ids[i] for i in np.flatnonzero(fl)]
-    handles = [Patch(color=normal, label="ok"), Patch(color=hot, label=f"flagged ({len(names)})")]
+    flagged_ids = [ids[i] for i in np.flatnonzero(fl)]
+    handles = [
+        Patch(color=normal, label="ok"),
+        Patch(color=hot, label=f"{flag_meaning} ({len(flagged_ids)})"),
+    ]
+    if hurt.any():
+        handles.append(Patch(color="none", label="* synthetically damaged copy"))
     a1.legend(
         handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False
     )
-    if names:
-        shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
+    if flagged_ids:
+        shown = ", ".join(flagged_ids[:12]) + (" ..." if len(flagged_ids) > 12 else "")
         title = f"{title}\nflagged: {shown}"
     else:
         title = f"{title}\nno sample flagged"

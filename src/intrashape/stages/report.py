@@ -150,13 +150,22 @@ def confidence_figure(restored: RestoredRecord, template: TemplateRecord, sample
     )
 
 
-def summary_figure(table: pd.DataFrame, path) -> str:
-    """Per-sample missing fraction and residual, flagged samples marked."""
+FLAG_MEANING = "flagged: too incomplete (restore.max_missing_fraction)\nor not reliably restored"
+
+
+def summary_figure(table: pd.DataFrame, path, *, damaged=()) -> str:
+    """Per-sample missing fraction and residual, flagged samples marked.
+
+    ``damaged``: ids of synthetically damaged samples, marked with a ``*``.
+    """
+    ids = table["sample"].tolist()
     return plot_restoration_summary(
-        table["sample"].tolist(),
+        ids,
         table["missing_fraction"].to_numpy(),
         table["residual"].to_numpy(),
         table["flagged"].to_numpy(bool)
         | (table["flag_unreliable"].to_numpy(bool) if "flag_unreliable" in table else False),
         path,
+        damaged=np.array([s in set(damaged) for s in ids], dtype=bool),
+        flag_meaning=FLAG_MEANING,
     )
