@@ -270,7 +270,8 @@ def paper_figures(wildcards):
     """Every figure after the paper that the bundled data can make (target `paper`).
 
     Figs. 7-9 (verification), 11-14 (dendrogram, clusters and restorations), 18 (distance
-    matrix), 19/24 (identifiable regions), 20 (shape matching) and 23 (the RPCA filter).
+    matrix), 19/24 (identifiable regions), 20 (shape matching, for 2D outlines: on a 3D
+    surface the pairs are too short to read in a projection) and 23 (the RPCA filter).
     """
     verify = [
         f"results/verify/{variant}/{name}.png"
@@ -282,7 +283,7 @@ def paper_figures(wildcards):
         + ["results/verify/c_study.png", "results/verify/c_curve.png"]
         + ["results/figures/dendrogram.png"]
         + cluster_figures(wildcards)
-        + [f"results/figures/matching/{matching_example()}.png"]
+        + ([f"results/figures/matching/{matching_example()}.png"] if DIM == 2 else [])
         + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]
     )
 

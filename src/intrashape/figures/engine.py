@@ -331,6 +331,14 @@ def _row_label(ax, text: str) -> None:
     )
 
 
+def _wrap(text: str, width_in: float, chars_per_inch: float) -> str:
+    """``text`` with each of its lines wrapped to ``width_in`` inches."""
+    import textwrap
+
+    width = max(20, int(width_in * chars_per_inch))
+    return "\n".join(textwrap.fill(line, width) or line for line in text.split("\n"))
+
+
 def _shape_grid(
     panels,
     path,
@@ -368,15 +376,19 @@ def _shape_grid(
     w, h = _panel_size(limits, height=panel_height)
     gap = 0.06
     left = 0.3 if row_labels is not None else 0.05
-    top = 0.45 if title else 0.05
+    fig_w = left + n_cols * (w + gap)
+    if title:  # wrapped to the figure's width (about 10 characters an inch at 12 pt)
+        title = _wrap(title, fig_w, 10.0)
+    top = 0.25 + 0.2 * (title.count("\n") + 1) if title else 0.05
     title_h = []
     for r in range(n_rows):
         lines = 0
         if col_titles is not None and col_titles[r] is not None:
             lines = max((str(t).count("\n") + 1 for t in col_titles[r] if t), default=0)
         title_h.append(0.05 + 0.17 * lines)
-    fig_w = left + n_cols * (w + gap)
-    bottom = 0.12 + 0.16 * (note.count("\n") + 1) if note else 0.0
+    if note:  # about 17 characters an inch at 7 pt
+        note = _wrap(note, fig_w, 17.0)
+    bottom = 0.1 + 0.125 * (note.count("\n") + 1) if note else 0.0
     fig_h = top + sum(title_h) + n_rows * (h + gap) + bottom
     fig = plt.figure(figsize=(fig_w, fig_h))
     y = fig_h - top
@@ -408,5 +420,5 @@ def _shape_grid(
     if title:
         fig.suptitle(title, fontsize=12, y=1 - 0.1 / fig_h, va="top")
     if note:
-        fig.text(0.05 / fig_w, 0.08 / fig_h, note, fontsize=7, va="bottom", wrap=True)
+        fig.text(0.05 / fig_w, 0.06 / fig_h, note, fontsize=7, va="bottom")
     return _save(fig, path)
