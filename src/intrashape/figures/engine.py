@@ -325,12 +325,6 @@ def _panel_size(limits, height: float = 2.3) -> tuple[float, float]:
     return width, min(height, width / aspect)
 
 
-def _row_label(ax, text: str) -> None:
-    ax.text(
-        -0.04, 0.5, text, transform=ax.transAxes, rotation=90, ha="right", va="center", fontsize=10
-    )
-
-
 def _wrap(text: str, width_in: float, chars_per_inch: float) -> str:
     """``text`` with each of its lines wrapped to ``width_in`` inches."""
     import textwrap
@@ -414,8 +408,17 @@ def _shape_grid(
             )
             if col_titles is not None and col_titles[r] is not None and col_titles[r][c]:
                 ax.set_title(col_titles[r][c], fontsize=9, pad=2)
-            if c == 0 and row_labels is not None and row_labels[r]:
-                _row_label(ax, row_labels[r])
+        if row_labels is not None and row_labels[r] and any(p is not None for p in row):
+            # beside the row, also when its first panel is empty
+            fig.text(
+                (left - 0.04) / fig_w,
+                (y + h / 2) / fig_h,
+                row_labels[r],
+                rotation=90,
+                ha="right",
+                va="center",
+                fontsize=10,
+            )
         y -= gap
     if title:
         fig.suptitle(title, fontsize=12, y=1 - 0.1 / fig_h, va="top")
