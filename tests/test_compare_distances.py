@@ -119,3 +119,19 @@ def test_common_frame_undoes_known_similarities():
     np.testing.assert_allclose(rms_distance_matrix(gpa.P)[0, 1], 0, atol=1e-8)
     with pytest.raises(ValueError, match="reference has shape"):
         common_frame(moved, reference=base[:10])
+
+
+def test_common_frame_aligns_a_mirrored_copy():
+    """A 2D outline matched across a reflection comes back mirrored: distance 0, not its mirror
+    image's distance."""
+    from intrashape.compare.distances import common_frame
+
+    rng = np.random.default_rng(4)
+    t = np.linspace(0, 2 * np.pi, 80, endpoint=False)
+    base = np.column_stack([np.cos(t) + 0.3 * np.cos(2 * t), np.sin(t) + 0.2 * np.sin(3 * t)])
+    base -= base.mean(axis=0)
+    base /= np.sqrt(np.mean(np.sum(base**2, axis=1)))
+    mirrored = base * [-1.0, 1.0] * 2.0 + rng.normal(size=2)
+    frame = common_frame(np.stack([base, mirrored]), reference=base)
+    np.testing.assert_allclose(frame.P[1], base, atol=1e-10)
+    assert rms_distance_matrix(frame.P)[0, 1] == pytest.approx(0, abs=1e-10)

@@ -194,7 +194,9 @@ def common_frame(P, reference=None, *, scale=True, n_iter=20, tol=1e-10) -> Comm
     Restored shapes come back in each sample's own input coordinates (Sec. 4.1.2); comparing
     them needs one frame. Point k of each shape is point k of the template, so the best
     similarity is the closed-form Procrustes fit of the paired points
-    (:func:`~intrashape.geometry.transforms.fit_similarity`), no matching.
+    (:func:`~intrashape.geometry.transforms.fit_similarity`), no matching; a reflection is
+    allowed where it fits better (a butterfly photographed facing the other way is matched
+    to the template across a mirror, and its restoration comes back mirrored).
 
     Parameters
     ----------
@@ -231,7 +233,9 @@ def common_frame(P, reference=None, *, scale=True, n_iter=20, tol=1e-10) -> Comm
     def align(ref):
         out, scales = np.empty_like(P), np.empty(len(P))
         for i, shape in enumerate(P):
-            sim = fit_similarity(shape, ref, estimate_scale=scale)
+            # the points are paired, so a mirror fit wins only for a mirrored shape (a 2D
+            # outline matched across a reflection comes back mirrored in its input frame)
+            sim = fit_similarity(shape, ref, estimate_scale=scale, reflection=None)
             out[i], scales[i] = sim.apply(shape), sim.scale
         return out, scales
 

@@ -133,7 +133,7 @@ def plot_dendrogram(
         )
     if hurt.any():
         handles.append(
-            Line2D([], [], linestyle="none", marker="$*$", color="0.2", label="* damaged copy")
+            Line2D([], [], linestyle="none", marker="$*$", color="0.2", label="damaged copy")
         )
     axis_label = "linkage distance of the shape vectors (template RMS radii)"
     if orientation == "top":
