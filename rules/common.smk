@@ -300,7 +300,9 @@ BASE_MB = 350
 def template_points(res):
     """resolution.low / .high as a number: `auto` resolves per template at run time, so a
     request takes its upper bound over templates (stages.template.auto_resolutions)."""
-    low, high = auto_resolutions(DIM, config["resolution"]["low"], config["resolution"]["high"])
+    low, high = auto_resolutions(
+        DIM, config["resolution"]["low"], config["resolution"]["high"]
+    )
     return {"low": low, "high": high}[res]
 
 
