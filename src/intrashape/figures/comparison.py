@@ -378,10 +378,14 @@ def plot_regions(
                 linewidth=1.6,
                 point_size=3,
             )
+            if pts.shape[1] == 3 and len(points):
+                # on a shaded surface the region's colour alone is hard to see: mark its points
+                uv = _screen(pts[np.asarray(points, int)], "front")
+                ax.scatter(*uv.T, s=4, color=colour, linewidths=0, zorder=5)
             head = f"region {r}: {len(points)} points\n" if c == 0 and regions else ""
             ax.set_title(head + name if regions else "no region found", fontsize=8)
     fig.suptitle(title or "Identifiable regions (Alg. 3; Figs. 19, 24)", fontsize=11)
-    note = "coloured: the region's template points; grey: the rest"
+    note = "coloured: the region's template points (3D: also dotted on top); grey: the rest"
     if len(regions) > len(shown):
         note += f"; the first {len(shown)} of {len(regions)} regions"
     fig.text(0.01, 0.005, note, fontsize=7)
