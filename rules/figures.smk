@@ -109,6 +109,8 @@ rule figure_confidence:
     resources:
         mem_mb=mem_inputs,
         runtime=runtime_inputs,
+    params:
+        damaged=SHEET.damaged,
     script:
         "../scripts/figure_confidence.py"
 

@@ -16,4 +16,5 @@ confidence_figure(
     TemplateRecord.load(snakemake.input.template),
     sample,
     snakemake.output[0],
+    damaged=sample in snakemake.params.damaged,
 )

@@ -139,14 +139,21 @@ def matching_figure(
 UNRELIABLE = "\nNOT reliably restored: the group predicts it no better than a smooth fill"
 
 
-def confidence_figure(restored: RestoredRecord, template: TemplateRecord, sample: str, path) -> str:
-    """A restored shape coloured by the confidence of its points (Sec. 4.1.2)."""
+def confidence_figure(
+    restored: RestoredRecord, template: TemplateRecord, sample: str, path, *, damaged=False
+) -> str:
+    """A restored shape coloured by the confidence of its points (Sec. 4.1.2).
+
+    Drawn in the sample's input coordinates; ``damaged``: the sample is a synthetic damaged
+    copy (said in the title).
+    """
+    name = f"{sample} (damaged copy)" if damaged else sample
     return plot_confidence(
         restored.points,
         restored.confidence,
         path,
         faces=template.high_faces,
-        title=f"{sample}: confidence of the restoration{'' if restored.reliable else UNRELIABLE}",
+        title=f"{name}: confidence of the restoration{'' if restored.reliable else UNRELIABLE}",
     )
 
 
