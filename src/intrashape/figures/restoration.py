@@ -16,6 +16,7 @@ from intrashape.figures.engine import (
     _save,
     _screen,
     _shape_grid,
+    _wrap,
     check_view,
     draw_shape,
     mesh_faces,
@@ -328,8 +329,12 @@ def plot_confidence(
     check_view(view)
     limits = _limits([_screen(pts, view)])
     w, h = _panel_size(limits, height=4.2)
-    fig, ax = plt.subplots(figsize=(w + 1.2, h + (0.5 if title else 0.15)))
-    fig.subplots_adjust(left=0.02, right=0.8, bottom=0.02, top=0.9 if title else 0.98)
+    if title:  # wrapped to the figure's width (about 11 characters an inch at 11 pt)
+        title = _wrap(title, w + 1.2, 11.0)
+    head = 0.25 + 0.2 * title.count("\n") + 0.2 if title else 0.15
+    fig_h = h + head
+    fig, ax = plt.subplots(figsize=(w + 1.2, fig_h))
+    fig.subplots_adjust(left=0.02, right=0.8, bottom=0.02, top=1 - head / fig_h)
     norm = Normalize(0.0, 1.0)
     cm = plt.get_cmap(cmap)
     draw_shape(
@@ -344,9 +349,9 @@ def plot_confidence(
         point_size=6.0,
         linewidth=1.5,
     )
-    cax = fig.add_axes((0.84, 0.15, 0.035, 0.7))
+    cax = fig.add_axes((0.84, 0.08, 0.035, max(0.3, 1 - head / fig_h - 0.14)))
     bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cm), cax=cax)
     bar.set_label("confidence: 1 = restored position used, 0 = measurement kept", fontsize=8)
     if title:
-        ax.set_title(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1 - 0.08 / fig_h, va="top")
     return _save(fig, path)
