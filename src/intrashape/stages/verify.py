@@ -108,7 +108,8 @@ def verify(
         title=f"Verification ({variant}): one damaged copy of each original, restored (Fig. 7)",
         note=(
             f"{variant}: {VARIANT_NOTES[variant]}; damaged input: a cut of verify.fraction of the"
-            " points, holes/red = null points\nall shapes in the template frame (template RMS"
+            " points; null points: holes (meshes) or red dots on the bounding box\nall shapes"
+            " in the template frame (template RMS"
             " radii); errors per copy in errors.png and errors.tsv"
         ),
     )
