@@ -7,7 +7,7 @@ from matplotlib.colors import to_hex
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from intrashape.figures.engine import _save, plt
+from intrashape.figures.engine import _save, marked_ids, plt
 from intrashape.validate import check_ids
 
 __all__ = ["plot_dendrogram"]
@@ -72,12 +72,7 @@ def plot_dendrogram(
         raise ValueError(f"orientation must be 'top' or 'left', got {orientation!r}")
     if cut_height is not None and not np.isfinite(cut_height):
         raise ValueError(f"cut_height must be finite, got {cut_height}")
-    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
-    if hurt.shape != (n,) or hurt.dtype != bool:
-        raise ValueError(
-            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
-        )
-    labels = [f"{s}*" if d else s for s, d in zip(labels, hurt, strict=True)]
+    labels, hurt = marked_ids(labels, damaged)
 
     leaf_colour = {}
     link_colour_func = None

@@ -12,7 +12,15 @@ from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from intrashape.figures.engine import _limits, _panel_size, _save, _screen, draw_shape, plt
+from intrashape.figures.engine import (
+    _limits,
+    _panel_size,
+    _save,
+    _screen,
+    draw_shape,
+    marked_ids,
+    plt,
+)
 from intrashape.validate import check_ids
 
 __all__ = [
@@ -25,12 +33,6 @@ __all__ = [
 
 UNIT = "template RMS radii"
 _REGION_COLOURS = plt.get_cmap("tab10").colors
-
-
-def marked_ids(ids, damaged):
-    """Ids with a ``*`` on the damaged ones, and ``damaged`` as a bool array (None: none)."""
-    damaged = np.zeros(len(ids), bool) if damaged is None else np.asarray(damaged, bool)
-    return [f"{s}*" if d else s for s, d in zip(ids, damaged, strict=True)], damaged
 
 
 def plot_distance_matrix(distance, ids, linkage, path, *, damaged=None, unit=UNIT, title=None):

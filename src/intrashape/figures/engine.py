@@ -56,6 +56,22 @@ _VIEW_FRAMES = {
 }
 
 
+def damaged_flags(damaged, n: int) -> np.ndarray:
+    """``damaged`` (None: no sample) as a bool array of ``n`` flags, validated."""
+    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
+    if hurt.shape != (n,) or hurt.dtype != bool:
+        raise ValueError(
+            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
+        )
+    return hurt
+
+
+def marked_ids(ids, damaged) -> tuple[list[str], np.ndarray]:
+    """Ids with a ``*`` on the damaged ones, and the flags (:func:`damaged_flags`)."""
+    hurt = damaged_flags(damaged, len(ids))
+    return [f"{s}*" if d else s for s, d in zip(ids, hurt, strict=True)], hurt
+
+
 def check_view(view: str) -> None:
     """Raise ValueError unless ``view`` is ``"front"`` or ``"side"``."""
     check_choice(view, "view", _VIEWS)

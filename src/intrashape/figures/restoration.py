@@ -18,6 +18,7 @@ from intrashape.figures.engine import (
     _shape_grid,
     _wrap,
     check_view,
+    damaged_flags,
     draw_shape,
     mesh_faces,
     plt,
@@ -108,11 +109,7 @@ def plot_cluster_gallery(
     check_view(view)
     if max_columns < 1:
         raise ValueError(f"max_columns must be >= 1, got {max_columns}")
-    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
-    if hurt.shape != (n,) or hurt.dtype != bool:
-        raise ValueError(
-            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
-        )
+    hurt = damaged_flags(damaged, n)
     truth = _truth_panels(truth, n, dim)
     n_cols = min(n, max_columns)
     style = "omit" if null_style == "auto" and faces is not None else null_style
@@ -240,11 +237,7 @@ def plot_restoration_summary(
     if fl.shape != (n,) or fl.dtype != bool:
         raise ValueError(f"flagged must be a bool array of shape ({n},), got {fl.dtype} {fl.shape}")
     ids = check_ids(sample_ids, n)
-    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
-    if hurt.shape != (n,) or hurt.dtype != bool:
-        raise ValueError(
-            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
-        )
+    hurt = damaged_flags(damaged, n)
     names = [f"{s}*" if d else s for s, d in zip(ids, hurt, strict=True)]
     if np.any((mf < 0) | (mf > 1)):
         raise ValueError("missing_fraction must lie in [0, 1]")

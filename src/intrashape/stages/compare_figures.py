@@ -5,13 +5,13 @@ from __future__ import annotations
 from intrashape.artifacts import ComparisonRecord
 from intrashape.figures.comparison import (
     UNIT,
-    marked_ids,
     plot_biclusters,
     plot_distance_matrix,
     plot_embeddings,
     plot_filter_effect,
     plot_regions,
 )
+from intrashape.figures.engine import marked_ids
 from intrashape.validate import check_choice
 
 __all__ = ["FIGURES", "comparison_figure"]
