@@ -2,10 +2,11 @@
 
 ``engine`` draws shapes (meshes, clouds, contours, null points) and writes size-capped PNGs;
 one module per family of figures builds on it: ``clustering`` (dendrogram), ``restoration``
-(cluster galleries, summary, confidence), ``verification`` (error bars, overviews, the c
-study and curve), ``comparison`` (distance matrix, embeddings, Alg. 3's matrices and
-regions) and ``groups`` (members and representatives, dendrogram of groups, site map; Figs.
-15-17). Every public name is importable from ``intrashape.figures``.
+(cluster galleries, summary, confidence), ``correspondence`` (a template matched to a sample,
+Fig. 20), ``verification`` (error bars, overviews, the c study and curve), ``comparison``
+(distance matrix, embeddings, Alg. 3's matrices and regions) and ``groups`` (members and
+representatives, dendrogram of groups, site map; Figs. 15-17). Every public name is
+importable from ``intrashape.figures``.
 """
 
 from intrashape.figures.clustering import plot_dendrogram
@@ -16,6 +17,7 @@ from intrashape.figures.comparison import (
     plot_filter_effect,
     plot_regions,
 )
+from intrashape.figures.correspondence import plot_matching
 from intrashape.figures.engine import draw_shape
 from intrashape.figures.groups import (
     plot_group_dendrogram,
@@ -46,6 +48,7 @@ __all__ = [
     "plot_filter_effect",
     "plot_group_dendrogram",
     "plot_group_members",
+    "plot_matching",
     "plot_parameter_study",
     "plot_regions",
     "plot_restoration_summary",

@@ -12,7 +12,15 @@ from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from intrashape.figures.engine import _limits, _panel_size, _save, _screen, draw_shape, plt
+from intrashape.figures.engine import (
+    _limits,
+    _panel_size,
+    _save,
+    _screen,
+    draw_shape,
+    marked_ids,
+    plt,
+)
 from intrashape.validate import check_ids
 
 __all__ = [
@@ -25,11 +33,6 @@ __all__ = [
 
 UNIT = "template RMS radii"
 _REGION_COLOURS = plt.get_cmap("tab10").colors
-
-
-def _marked(ids, damaged):
-    damaged = np.zeros(len(ids), bool) if damaged is None else np.asarray(damaged, bool)
-    return [f"{s}*" if d else s for s, d in zip(ids, damaged, strict=True)], damaged
 
 
 def plot_distance_matrix(distance, ids, linkage, path, *, damaged=None, unit=UNIT, title=None):
@@ -60,7 +63,7 @@ def plot_distance_matrix(distance, ids, linkage, path, *, damaged=None, unit=UNI
     n = D.shape[0]
     if D.shape != (n, n):
         raise ValueError(f"distance must be square, got shape {D.shape}")
-    names, _ = _marked(check_ids(ids, n, "ids"), damaged)
+    names, _ = marked_ids(check_ids(ids, n, "ids"), damaged)
     size = float(np.clip(0.22 * n + 2.5, 4.5, 12))
     fig = plt.figure(figsize=(size + 1.4, size + 1.2))
     ax_tree = fig.add_axes((0.16, 0.80, 0.64, 0.13))
@@ -140,7 +143,7 @@ def plot_embeddings(embeddings, clusters, labels, path, *, ids=None, damaged=Non
     clusters = np.asarray(clusters)
     labels = np.asarray(labels, dtype=str)
     n = clusters.size
-    names, damaged = _marked(check_ids(ids, n, "ids"), damaged)
+    names, damaged = marked_ids(check_ids(ids, n, "ids"), damaged)
     has_labels = np.any(labels != "")
     n_cols = 2 if has_labels else 1
     fig, axes = plt.subplots(
@@ -171,6 +174,9 @@ def plot_embeddings(embeddings, clusters, labels, path, *, ids=None, damaged=Non
             ax.set_xlabel(axis.format(1), fontsize=8)
             ax.set_ylabel(axis.format(2), fontsize=8)
             ax.tick_params(labelsize=7)
+            # plain tick values: an offset such as "1e-6 - 1.10479" is unreadable (a nearly
+            # constant component)
+            ax.ticklabel_format(axis="both", style="plain", useOffset=False)
     fig.suptitle(title or "Low-dimensional shape representations (Sec. 5)", fontsize=12)
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     return _save(fig, path)
@@ -374,10 +380,14 @@ def plot_regions(
                 linewidth=1.6,
                 point_size=3,
             )
+            if pts.shape[1] == 3 and len(points):
+                # on a shaded surface the region's colour alone is hard to see: mark its points
+                uv = _screen(pts[np.asarray(points, int)], "front")
+                ax.scatter(*uv.T, s=4, color=colour, linewidths=0, zorder=5)
             head = f"region {r}: {len(points)} points\n" if c == 0 and regions else ""
             ax.set_title(head + name if regions else "no region found", fontsize=8)
     fig.suptitle(title or "Identifiable regions (Alg. 3; Figs. 19, 24)", fontsize=11)
-    note = "coloured: the region's template points; grey: the rest"
+    note = "coloured: the region's template points (3D: also dotted on top); grey: the rest"
     if len(regions) > len(shown):
         note += f"; the first {len(shown)} of {len(regions)} regions"
     fig.text(0.01, 0.005, note, fontsize=7)

@@ -43,6 +43,7 @@ DPI = 120
 MAX_BYTES = 1_000_000
 SURFACE_RGB = (0.86, 0.82, 0.74)  # light stone
 RESTORED_RGB = (0.74, 0.82, 0.90)  # light blue-grey, for restored outputs
+TRUTH_RGB = (0.55, 0.80, 0.50)  # light green, for known undamaged originals (ground truth)
 NULL_RGB = (0.85, 0.1, 0.1)
 LINE_RGB = (0.1, 0.1, 0.1)
 _VIEWS = ("front", "side")
@@ -53,6 +54,22 @@ _VIEW_FRAMES = {
     "front": (np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0])),
     "side": (np.array([0, 0, 1.0]), np.array([0, 1.0, 0]), np.array([-1.0, 0, 0])),
 }
+
+
+def damaged_flags(damaged, n: int) -> np.ndarray:
+    """``damaged`` (None: no sample) as a bool array of ``n`` flags, validated."""
+    hurt = np.zeros(n, bool) if damaged is None else np.asarray(damaged)
+    if hurt.shape != (n,) or hurt.dtype != bool:
+        raise ValueError(
+            f"damaged must be a bool array of shape ({n},), got {hurt.dtype} {hurt.shape}"
+        )
+    return hurt
+
+
+def marked_ids(ids, damaged) -> tuple[list[str], np.ndarray]:
+    """Ids with a ``*`` on the damaged ones, and the flags (:func:`damaged_flags`)."""
+    hurt = damaged_flags(damaged, len(ids))
+    return [f"{s}*" if d else s for s, d in zip(ids, hurt, strict=True)], hurt
 
 
 def check_view(view: str) -> None:
@@ -324,10 +341,12 @@ def _panel_size(limits, height: float = 2.3) -> tuple[float, float]:
     return width, min(height, width / aspect)
 
 
-def _row_label(ax, text: str) -> None:
-    ax.text(
-        -0.04, 0.5, text, transform=ax.transAxes, rotation=90, ha="right", va="center", fontsize=10
-    )
+def _wrap(text: str, width_in: float, chars_per_inch: float) -> str:
+    """``text`` with each of its lines wrapped to ``width_in`` inches."""
+    import textwrap
+
+    width = max(20, int(width_in * chars_per_inch))
+    return "\n".join(textwrap.fill(line, width) or line for line in text.split("\n"))
 
 
 def _shape_grid(
@@ -348,7 +367,9 @@ def _shape_grid(
 ):
     """Draw ``panels`` (rows of (points, mask, colour) or None) on a grid laid out in inches.
 
-    ``note``: a line of explanation (e.g. of the marks) under the grid.
+    A panel may carry a fourth element, its own triangles (e.g. an original scan drawn beside
+    shapes on the template's triangles); otherwise ``faces`` applies. ``note``: a line of
+    explanation (e.g. of the marks) under the grid.
     """
     n_rows = len(panels)
     if limits is None:
@@ -365,15 +386,19 @@ def _shape_grid(
     w, h = _panel_size(limits, height=panel_height)
     gap = 0.06
     left = 0.3 if row_labels is not None else 0.05
-    top = 0.45 if title else 0.05
+    fig_w = left + n_cols * (w + gap)
+    if title:  # wrapped to the figure's width (about 10 characters an inch at 12 pt)
+        title = _wrap(title, fig_w, 10.0)
+    top = 0.25 + 0.2 * (title.count("\n") + 1) if title else 0.05
     title_h = []
     for r in range(n_rows):
         lines = 0
         if col_titles is not None and col_titles[r] is not None:
             lines = max((str(t).count("\n") + 1 for t in col_titles[r] if t), default=0)
         title_h.append(0.05 + 0.17 * lines)
-    fig_w = left + n_cols * (w + gap)
-    bottom = 0.3 if note else 0.0
+    if note:  # about 17 characters an inch at 7 pt
+        note = _wrap(note, fig_w, 17.0)
+    bottom = 0.1 + 0.125 * (note.count("\n") + 1) if note else 0.0
     fig_h = top + sum(title_h) + n_rows * (h + gap) + bottom
     fig = plt.figure(figsize=(fig_w, fig_h))
     y = fig_h - top
@@ -385,11 +410,11 @@ def _shape_grid(
                 continue
             x = left + c * (w + gap)
             ax = fig.add_axes((x / fig_w, y / fig_h, w / fig_w, h / fig_h))
-            pts, mask, colour = p
+            pts, mask, colour = p[:3]
             draw_shape(
                 ax,
                 pts,
-                faces=faces,
+                faces=p[3] if len(p) > 3 else faces,
                 mask=mask,
                 view=view,
                 color=colour,
@@ -399,11 +424,20 @@ def _shape_grid(
             )
             if col_titles is not None and col_titles[r] is not None and col_titles[r][c]:
                 ax.set_title(col_titles[r][c], fontsize=9, pad=2)
-            if c == 0 and row_labels is not None and row_labels[r]:
-                _row_label(ax, row_labels[r])
+        if row_labels is not None and row_labels[r] and any(p is not None for p in row):
+            # beside the row, also when its first panel is empty
+            fig.text(
+                (left - 0.04) / fig_w,
+                (y + h / 2) / fig_h,
+                row_labels[r],
+                rotation=90,
+                ha="right",
+                va="center",
+                fontsize=10,
+            )
         y -= gap
     if title:
         fig.suptitle(title, fontsize=12, y=1 - 0.1 / fig_h, va="top")
     if note:
-        fig.text(0.05 / fig_w, 0.08 / fig_h, note, fontsize=7, va="bottom", wrap=True)
+        fig.text(0.05 / fig_w, 0.06 / fig_h, note, fontsize=7, va="bottom")
     return _save(fig, path)

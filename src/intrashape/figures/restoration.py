@@ -10,12 +10,15 @@ from matplotlib.patches import Patch
 from intrashape.figures.engine import (
     RESTORED_RGB,
     SURFACE_RGB,
+    TRUTH_RGB,
     _limits,
     _panel_size,
     _save,
     _screen,
     _shape_grid,
+    _wrap,
     check_view,
+    damaged_flags,
     draw_shape,
     mesh_faces,
     plt,
@@ -38,6 +41,10 @@ def plot_cluster_gallery(
     view: str = "front",
     max_columns: int = 12,
     null_style: str = "auto",
+    damaged=None,
+    truth=None,
+    restored_label: str = "restored",
+    restored_note: str = "the masked-RPCA restorations (Eq. 15)",
 ):
     """Plot the inputs and restorations of one cluster (the paper's Figs. 13-14).
 
@@ -64,6 +71,16 @@ def plot_cluster_gallery(
     null_style : {"auto", "omit", "points", "red"}
         How null points of the inputs are shown (default: omitted on meshes, so the hole shows
         the background; red dots on contours and clouds).
+    damaged : (n_samples,) bool array or None
+        Samples known to be damaged copies; their column titles say so.
+    truth : sequence of length n_samples of None or (points, faces), or None
+        Known undamaged originals (ground truth) in the same frame as the shapes, drawn in a
+        third row under the restorations; ``faces`` None for contours and clouds. A sample
+        without one leaves its panel empty; no row is drawn when no sample has one.
+    restored_label : str
+        Row label of the restorations.
+    restored_note : str
+        What the restored row shows, for the note under the grid.
 
     Returns
     -------
@@ -73,7 +90,7 @@ def plot_cluster_gallery(
     Notes
     -----
     Top row of each pair: the columns of D with Omega (Eqs. 12-14); bottom row: the
-    restorations (columns of A, Eq. 15).
+    restorations (e.g. the columns of A, Eq. 15, or the exported repaired shapes).
     """
     obs = check_stack(observed, "observed", finite=False)
     res = check_stack(restored, "restored", finite=False)
@@ -92,6 +109,8 @@ def plot_cluster_gallery(
     check_view(view)
     if max_columns < 1:
         raise ValueError(f"max_columns must be >= 1, got {max_columns}")
+    hurt = damaged_flags(damaged, n)
+    truth = _truth_panels(truth, n, dim)
     n_cols = min(n, max_columns)
     style = "omit" if null_style == "auto" and faces is not None else null_style
     if style == "omit":
@@ -103,15 +122,37 @@ def plot_cluster_gallery(
             "red dots: null points (template points with no partner within match.max_distance), "
             "drawn where D holds them: on the sample's bounding box (match.substitute)"
         )
-    note += "; bottom rows: the masked-RPCA restorations (Eq. 15)"
+    note += f"\n'{restored_label}' rows: {restored_note}"
+    if hurt.any():
+        note += "\n(damaged): a synthetically damaged copy (damage.samples) entered the group"
+    if any(t is not None for t in truth):
+        note += (
+            "; 'truth' rows: its undamaged original, never seen by the restoration, in the same"
+            " frame"
+        )
+    note += "\nall shapes in the template frame, in template RMS radii (one scale for all panels)"
     panels, labels, titles = [], [], []
     for start in range(0, n, n_cols):
         idx = range(start, min(start + n_cols, n))
         panels.append([(obs[j], m[j], SURFACE_RGB) for j in idx])
         panels.append([(res[j], None, RESTORED_RGB) for j in idx])
-        labels += ["input", "restored"]
-        titles.append([f"{ids[j]}\n{100 * (1 - m[j].mean()):.0f}% missing" for j in idx])
+        labels += ["input", restored_label]
+        titles.append(
+            [
+                f"{ids[j]}{' (damaged)' if hurt[j] else ''}\n{100 * (1 - m[j].mean()):.0f}% missing"
+                for j in idx
+            ]
+        )
         titles.append([None] * len(idx))
+        if any(truth[j] is not None for j in idx):
+            panels.append(
+                [
+                    None if truth[j] is None else (*truth[j][:1], None, TRUTH_RGB, truth[j][1])
+                    for j in idx
+                ]
+            )
+            labels.append("truth")
+            titles.append([None] * len(idx))
     return _shape_grid(
         panels,
         path,
@@ -126,8 +167,33 @@ def plot_cluster_gallery(
     )
 
 
+def _truth_panels(truth, n: int, dim: int) -> list:
+    """``truth`` as a list of n entries None or (points, faces), validated."""
+    if truth is None:
+        return [None] * n
+    truth = list(truth)
+    if len(truth) != n:
+        raise ValueError(f"truth must have one entry per sample ({n}), got {len(truth)}")
+    out = []
+    for j, t in enumerate(truth):
+        if t is None:
+            out.append(None)
+            continue
+        pts = shape_points(t[0], f"truth[{j}]", dim=dim)
+        out.append((pts, mesh_faces(t[1], dim, len(pts))))
+    return out
+
+
 def plot_restoration_summary(
-    sample_ids, missing_fraction, residual, flagged, path, *, title="Restoration summary"
+    sample_ids,
+    missing_fraction,
+    residual,
+    flagged,
+    path,
+    *,
+    title="Restoration summary",
+    damaged=None,
+    flag_meaning="flagged",
 ):
     """Plot, per sample, the missing fraction and the relative residual, flagged ones marked.
 
@@ -146,6 +212,10 @@ def plot_restoration_summary(
         Output PNG.
     title : str
         Figure title (the flagged ids are appended).
+    damaged : (n_samples,) bool array or None
+        Synthetically damaged copies: their labels get a ``*``, explained in the legend.
+    flag_meaning : str
+        Legend text saying why a sample is flagged.
 
     Returns
     -------
@@ -167,6 +237,8 @@ def plot_restoration_summary(
     if fl.shape != (n,) or fl.dtype != bool:
         raise ValueError(f"flagged must be a bool array of shape ({n},), got {fl.dtype} {fl.shape}")
     ids = check_ids(sample_ids, n)
+    hurt = damaged_flags(damaged, n)
+    names = [f"{s}*" if d else s for s, d in zip(ids, hurt, strict=True)]
     if np.any((mf < 0) | (mf > 1)):
         raise ValueError("missing_fraction must lie in [0, 1]")
     x = np.arange(n)
@@ -180,7 +252,7 @@ def plot_restoration_summary(
     a2.bar(x, rs, color=colours, edgecolor=np.where(fl, "black", "none"))
     a2.set_ylabel("relative residual\n||E|| / ||D|| (unitless)")
     a2.set_ylim(0, max(1e-12, float(np.nanmax(rs))) * 1.1 if np.isfinite(rs).any() else 1)
-    a2.set_xticks(x, ids, rotation=90 if n > 8 or max(map(len, ids)) > 6 else 0, fontsize=8)
+    a2.set_xticks(x, names, rotation=90 if n > 8 or max(map(len, names)) > 6 else 0, fontsize=8)
     for t, f in zip(a2.get_xticklabels(), fl, strict=True):
         if f:
             t.set_color(hot)
@@ -188,13 +260,18 @@ def plot_restoration_summary(
     for ax in (a1, a2):
         ax.spines[["top", "right"]].set_visible(False)
         ax.grid(axis="y", alpha=0.3)
-    names = [ids[i] for i in np.flatnonzero(fl)]
-    handles = [Patch(color=normal, label="ok"), Patch(color=hot, label=f"flagged ({len(names)})")]
+    flagged_ids = [ids[i] for i in np.flatnonzero(fl)]
+    handles = [
+        Patch(color=normal, label="ok"),
+        Patch(color=hot, label=f"{flag_meaning} ({len(flagged_ids)})"),
+    ]
+    if hurt.any():
+        handles.append(Patch(color="none", label="* synthetically damaged copy"))
     a1.legend(
         handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False
     )
-    if names:
-        shown = ", ".join(names[:12]) + (" ..." if len(names) > 12 else "")
+    if flagged_ids:
+        shown = ", ".join(flagged_ids[:12]) + (" ..." if len(flagged_ids) > 12 else "")
         title = f"{title}\nflagged: {shown}"
     else:
         title = f"{title}\nno sample flagged"
@@ -245,8 +322,12 @@ def plot_confidence(
     check_view(view)
     limits = _limits([_screen(pts, view)])
     w, h = _panel_size(limits, height=4.2)
-    fig, ax = plt.subplots(figsize=(w + 1.2, h + (0.5 if title else 0.15)))
-    fig.subplots_adjust(left=0.02, right=0.8, bottom=0.02, top=0.9 if title else 0.98)
+    if title:  # wrapped to the figure's width (about 11 characters an inch at 11 pt)
+        title = _wrap(title, w + 1.2, 11.0)
+    head = 0.25 + 0.2 * title.count("\n") + 0.2 if title else 0.15
+    fig_h = h + head
+    fig, ax = plt.subplots(figsize=(w + 1.2, fig_h))
+    fig.subplots_adjust(left=0.02, right=0.8, bottom=0.02, top=1 - head / fig_h)
     norm = Normalize(0.0, 1.0)
     cm = plt.get_cmap(cmap)
     draw_shape(
@@ -261,9 +342,9 @@ def plot_confidence(
         point_size=6.0,
         linewidth=1.5,
     )
-    cax = fig.add_axes((0.84, 0.15, 0.035, 0.7))
+    cax = fig.add_axes((0.84, 0.08, 0.035, max(0.3, 1 - head / fig_h - 0.14)))
     bar = fig.colorbar(ScalarMappable(norm=norm, cmap=cm), cax=cax)
     bar.set_label("confidence: 1 = restored position used, 0 = measurement kept", fontsize=8)
     if title:
-        ax.set_title(title, fontsize=11)
+        fig.suptitle(title, fontsize=11, y=1 - 0.08 / fig_h, va="top")
     return _save(fig, path)
