@@ -151,3 +151,35 @@ def test_a_region_no_other_sample_holds_is_filled_smoothly_and_flagged(rng):
     # the smooth fill stays within the rim's heights (a harmonic interpolation)
     rim = P[0, ~centre, 2]
     assert np.all(out.points[centre, 2] >= rim.min() - 1e-9)
+
+
+def test_a_doubtful_rim_around_a_kept_region_does_not_flag_the_sample(rng):
+    """An intact sample whose flagged region sits in a rim the group does not fit is returned
+    as measured; nothing was restored, so nothing is reported as unreliably restored."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    r = np.linalg.norm(grid, axis=1)
+    spot = r < 0.25
+    rim = (r >= 0.25) & (r < 0.6)
+    confidence[0, spot] = 1.0  # screened as doubtful, but measured
+    P[0, rim, 2] += 0.3 * np.sin(9 * grid[rim, 0])  # a rim the aligned group does not fit
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )[0]
+    assert [r.fill for r in out.regions] == ["kept"]
+    assert np.array_equal(out.points, P[0]) and np.all(out.method == 0)
+    assert out.reliable

@@ -25,7 +25,9 @@ measurement is reliably far from it: its deviation from the best fill must excee
 aligned samples over the region; otherwise the measurement is kept. Where the sample's own
 rim fits the aligned group much worse than the validation samples' rims do, its
 correspondence there is doubtful: the region's measured points are then kept, only its missing
-points are filled smoothly, and the sample is reported as not reliably restored. A repair that
+points are filled smoothly, and if there are any the sample is reported as not reliably
+restored (a region that is only kept as measured restores nothing that could be wrong). A
+repair that
 would make a simple 2D outline self-intersect is refused (the next best fill is tried, and a
 corrupted region is then kept). A region that no other sample of the group holds as a trusted
 measurement (nothing to validate a fill on) gets the smooth fill: the group's estimate there is
@@ -137,7 +139,8 @@ class SampleRepair:
     regions : list of RegionRepair
     reliable : bool
         False when a missing region's best group-based fill validated no better than a smooth
-        fill or could not be validated, or when the sample's rim around a region was doubtful.
+        fill or could not be validated, or when missing points were filled smoothly because the
+        sample's rim around them was doubtful.
     predicted_error : float
         Largest validated error over the repaired regions (units of the points; 0 if none).
     """
@@ -304,9 +307,9 @@ def repair_samples(
                 # This sample's correspondence around the region is doubtful: its measured
                 # points are kept, its missing ones filled smoothly from everything else, and
                 # the sample is not reliably restored.
-                doubtful = True
                 lost = region[~observed[j, region]]
                 conf[region] = 0.0
+                doubtful = doubtful or bool(len(lost))  # only a fill can be unreliable
                 if len(lost):
                     known = np.ones(m, bool)
                     known[lost] = False
