@@ -142,7 +142,15 @@ def test_blas_runs_on_one_thread_inside_and_is_restored(monkeypatch):
     gram = rpca_module._gram
 
     def spy(X, G, rows):
-        seen.append({i["filepath"]: i["num_threads"] for i in threadpoolctl.threadpool_info()})
+        # BLAS pools only: an OpenMP runtime loaded by another package (pymeshlab's libgomp,
+        # once a test has imported it) is not what the solver limits
+        seen.append(
+            {
+                i["filepath"]: i["num_threads"]
+                for i in threadpoolctl.threadpool_info()
+                if i["user_api"] == "blas"
+            }
+        )
         return gram(X, G, rows)
 
     monkeypatch.setattr(rpca_module, "_gram", spy)
