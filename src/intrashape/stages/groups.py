@@ -317,7 +317,8 @@ def _evaluate(matrix, observed, A, kept, labels, damaged, template, solver, log)
         base = restored.arrays()
         errors = {}
         for name, shape in (("whole_set", global_[j]), ("within_group", within[j])):
-            arrays = {**base, "points": to_input.apply(shape)}
+            # another restoration of the same sample: the workflow's 2D outline is not its
+            arrays = {**base, "points": to_input.apply(shape), "outline": None}
             errors[name] = restoration_error(arrays, original.points, original.faces)
         workflow = restoration_error(base, original.points, original.faces)
         row = {
