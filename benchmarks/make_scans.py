@@ -1,15 +1,18 @@
 """Make a seeded study of N synthetic face scans from the 12 bundled faces (issue 12).
 
-    python benchmarks/make_scans.py --n 161 --subdivide 3 --out /tmp/faces161
+    python benchmarks/make_scans.py --n 161 --out /tmp/faces161
 
-Scan k is bundled face k mod 12, subdivided ``--subdivide`` times (trimesh midpoint subdivision
-on the same surface: 5,355 vertices become about 21,000 / 84,000 / 335,000 at 1 / 2 / 3
-levels), smoothly deformed (four Gaussian bumps of seeded centre, width 0.3-0.6 RMS radius and
-displacement up to ``--bump`` RMS radius, so no two scans of one face are the same shape),
-moved by a seeded similarity (rotation, scale 0.8-1.25, shift), noised (``--noise`` RMS
-radius) and written as a binary PLY. The folder gets ``samples.tsv`` (one row a scan, ``label``
-the face's sex, as the bundled sheet) and ``config.yaml`` (the demo's settings; every
-``--damage-every``-th scan is damaged by the workflow, so its original stays the truth).
+Scan k is bundled face k mod 12 with every triangle split into ``--split`` ** 2 (each edge cut
+into ``--split`` equal steps, shared by the two triangles of an edge, so the mesh stays
+conforming and lies on the same surface: 5,355 vertices become 322,812 at 8 and 503,505 at the
+default 10, the paper's "about 500,000 points"), smoothly deformed (four Gaussian bumps of
+seeded centre, width 0.3-0.6 RMS radius and displacement up to ``--bump`` RMS radius, so no two
+scans of one face are the same shape), moved by a seeded similarity (rotation, scale 0.8-1.25,
+shift), noised (``--noise`` RMS radius) and written as a binary PLY. The folder gets
+``samples.tsv`` (one row a scan, ``label`` the face's sex, as the bundled sheet) and
+``config.yaml`` (only ``samples:`` and ``damage:``, so the run has the defaults a user's first
+run has; every ``--damage-every``-th scan is damaged by the workflow, so its original stays the
+truth).
 Everything follows from ``--seed``: the same arguments give the same files.
 """
 
@@ -19,7 +22,6 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import trimesh
 from scipy.spatial.transform import Rotation
 
 from intrashape.io import read_shape
@@ -28,6 +30,62 @@ from intrashape.normalize import rms_radius
 
 FACES = Path(__file__).resolve().parents[1] / "data" / "faces"
 NAMES = ["f18", "f26", "f36", "f46", "f56", "f66", "m18", "m26", "m36", "m46", "m56", "m66"]
+
+
+def split_triangles(points, faces, n):
+    """Split every triangle into n**2 by cutting each edge into n equal steps (conforming).
+
+    Returns the new (V + E (n - 1) + F (n - 1)(n - 2) / 2, 3) points and (F n**2, 3) faces;
+    each triangle keeps the orientation of the one it came from.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    V, F = len(points), len(faces)
+    pairs = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    edges, inverse = np.unique(np.sort(pairs, axis=1), axis=0, return_inverse=True)
+    edge_of = inverse.reshape(3, F).T  # (F, 3): edges v0v1, v1v2, v2v0
+    steps = np.arange(1, n) / n
+    on_edges = (
+        points[edges[:, 0], None]
+        + steps[None, :, None] * (points[edges[:, 1]] - points[edges[:, 0]])[:, None]
+    )
+
+    def edge_point(e, u, k):
+        """Index of the point k/n of the way from vertex u along edge e (per face)."""
+        forward = edges[e, 0] == u
+        return V + e * (n - 1) + np.where(forward, k, n - k) - 1
+
+    grid = [(i, j) for j in range(n + 1) for i in range(n + 1 - j)]
+    interior = [(i, j) for i, j in grid if i > 0 and j > 0 and i + j < n]
+    slot = {ij: s for s, ij in enumerate(interior)}
+    base = V + len(edges) * (n - 1)
+    v0, v1, v2 = faces.T
+    index = {}
+    for i, j in grid:
+        if (i, j) == (0, 0):
+            index[i, j] = v0
+        elif (i, j) == (n, 0):
+            index[i, j] = v1
+        elif (i, j) == (0, n):
+            index[i, j] = v2
+        elif j == 0:
+            index[i, j] = edge_point(edge_of[:, 0], v0, i)
+        elif i + j == n:
+            index[i, j] = edge_point(edge_of[:, 1], v1, j)
+        elif i == 0:
+            index[i, j] = edge_point(edge_of[:, 2], v2, n - j)
+        else:
+            index[i, j] = base + np.arange(F) * len(interior) + slot[i, j]
+    a, b, c = (points[v][:, None] for v in (v0, v1, v2))
+    ij = np.array(interior, dtype=float).reshape(-1, 2) / n
+    inside = a + ij[None, :, :1] * (b - a) + ij[None, :, 1:] * (c - a)
+    tris = []
+    for i, j in grid:
+        if i + j <= n - 1:
+            tris.append(np.stack([index[i, j], index[i + 1, j], index[i, j + 1]], axis=1))
+        if i + j <= n - 2:
+            tris.append(np.stack([index[i + 1, j], index[i + 1, j + 1], index[i, j + 1]], axis=1))
+    new_points = np.concatenate([points, on_edges.reshape(-1, 3), inside.reshape(-1, 3)])
+    return new_points, np.concatenate(tris)
 
 
 def deform(points, rng, radius, bump):
@@ -47,7 +105,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=161)
     parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--subdivide", type=int, default=3)
+    parser.add_argument("--split", type=int, default=10)
     parser.add_argument("--bump", type=float, default=0.03)
     parser.add_argument("--noise", type=float, default=0.001)
     parser.add_argument("--damage-every", type=int, default=10)
@@ -59,8 +117,7 @@ def main():
     for name in NAMES:
         face = read_shape(FACES / f"{name}.ply", need_faces=True)
         points, faces = face.points, face.faces
-        for _ in range(args.subdivide):
-            points, faces = trimesh.remesh.subdivide(points, faces)
+        points, faces = split_triangles(points, faces, args.split)
         bases[name] = (points, faces, rms_radius(points))
     rows, damaged = [], []
     for k in range(args.n):
@@ -79,12 +136,8 @@ def main():
     (args.out / "samples.tsv").write_text("sample\tpath\tlabel\n" + "".join(rows))
     (args.out / "config.yaml").write_text(
         f"# {args.n} synthetic scans: benchmarks/make_scans.py --n {args.n} "
-        f"--subdivide {args.subdivide} --seed {args.seed}\n"
+        f"--split {args.split} --seed {args.seed}\n"
         f"samples: {args.out.resolve() / 'samples.tsv'}\n"
-        "resolution: {low: 800, high: 4000}\n"
-        "align: {estimate_scale: true}\n"
-        "restore: {c: 2.0, c_rough: 1.0}\n"
-        "cluster: {n_clusters: 2, min_cluster_size: 4}\n"
         f"damage: {{samples: [{', '.join(damaged)}], fraction: 0.15, mode: cut}}\n"
     )
     n_points = len(next(iter(bases.values()))[0])

@@ -86,7 +86,8 @@ def test_symmetric_distance_penalises_a_hole(rng):
     from intrashape.evaluate import symmetric_distance
 
     points, faces = grid_surface(20)
-    assert symmetric_distance(points, faces, points, faces) == pytest.approx(0.0, abs=1e-12)
+    # exact to the triangles in single precision: 1e-7 of the extent
+    assert symmetric_distance(points, faces, points, faces) == pytest.approx(0.0, abs=1e-6)
     hole = np.linalg.norm(points[:, :2], axis=1) < 0.5
     keep = ~hole
     index = np.full(len(points), -1)
@@ -96,3 +97,18 @@ def test_symmetric_distance_penalises_a_hole(rng):
     assert holed > 0.02
     shifted = symmetric_distance(points + [0, 0, 0.01], faces, points, faces)
     assert shifted == pytest.approx(0.01, rel=0.05)
+
+
+def test_distance_to_a_mesh_is_exact_where_a_dense_sampling_overestimates():
+    from intrashape.evaluate import QUERY_POINTS, ShapeDistance, surface_samples
+
+    triangle = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]) * 100 + 5000.0
+    faces = np.array([[0, 1, 2]])
+    above = triangle.mean(axis=0) + [0.0, 0.0, 0.5]  # over the centroid, between samples
+    beside = triangle[1] + [3.0, 0.0, 4.0]  # nearest point: a corner, 5 away
+    d = ShapeDistance(triangle, faces)(np.array([above, beside]))
+    assert d == pytest.approx([0.5, 5.0], abs=1e-3)  # the old 4-step sampling: 11.8 for the first
+    # a mesh finer than QUERY_POINTS allows is sampled by fewer steps, its vertices at least
+    points, faces = grid_surface(400)
+    samples = surface_samples(points, faces)
+    assert len(points) <= len(samples) <= QUERY_POINTS

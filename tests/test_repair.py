@@ -183,3 +183,46 @@ def test_a_doubtful_rim_around_a_kept_region_does_not_flag_the_sample(rng):
     assert [r.fill for r in out.regions] == ["kept"]
     assert np.array_equal(out.points, P[0]) and np.all(out.method == 0)
     assert out.reliable
+
+
+def test_the_checks_of_many_regions_share_few_group_restorations(rng):
+    # 40 samples, 10 of them missing a disc each at its own place: 10 regions x 5 held-out
+    # copies. Validating region by region costs 10 restorations of the group; packed, a
+    # restoration holds a copy for each sample (one region each), so a few do (4: first fit).
+    grid, truth = bumpy_group(rng, n=40)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    angles = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+    discs = [np.linalg.norm(grid - 0.55 * np.array([np.cos(a), np.sin(a)]), axis=1) < 0.2
+             for a in angles]  # fmt: skip
+    for j, disc in enumerate(discs):
+        observed[j, disc] = False
+        P[j, disc] = 0.0
+    calls = []
+
+    def counting(points, trusted):
+        calls.append(observed & ~trusted)  # what the call hides beyond the samples' losses
+        return mean_of_trusted(points, trusted)
+
+    out = repair_samples(
+        P,
+        mean_of_trusted(P, observed),
+        observed,
+        np.zeros(P.shape[:2]),
+        range(40),
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=counting,
+        ring_width=0.3,
+        seed=0,
+    )
+    assert 2 <= len(calls) <= 4, len(calls)
+    for hidden in calls:
+        # no point hidden in more than a quarter of the group
+        assert hidden.sum(axis=0).max() <= (40 - 1) // 4
+    # every check was made: 5 held-out copies of each region
+    assert sum(h.any(axis=1).sum() for h in calls) == 10 * 5
+    for j, disc in enumerate(discs):
+        assert [r.fill for r in out[j].regions] != ["kept"]
+        err = np.linalg.norm(out[j].points[disc] - truth[j, disc], axis=1).mean()
+        assert err < 0.05, (j, err)

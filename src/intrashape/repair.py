@@ -278,6 +278,34 @@ def repair_samples(
     rng = np.random.default_rng(seed)
     n, m, _ = P.shape
     trusted = observed & (confidence < 0.5)
+    targets = [int(j) for j in targets]
+    # every region of every target, with its rim and the samples that validate its fills
+    # (drawn in this order, so the choice does not depend on how the validation is batched)
+    plans = {}
+    for j in targets:
+        plans[j] = []
+        for region in _regions(~trusted[j], graph):
+            missing = bool((~observed[j, region]).any())
+            if not missing and len(region) < min_region:
+                plans[j].append((region, missing, None, []))
+                continue
+            ring = _ring(region, trusted[j], distances, ring_width)
+            validators = _validators(trusted, j, region, ring, n_validation, rng)
+            plans[j].append((region, missing, ring, validators))
+    checks = [(j, r, v) for j in targets for r, plan in enumerate(plans[j]) for v in plan[3]]
+    scores = _validate(
+        P,
+        trusted,
+        [plans[j][r][0] for j, r, _ in checks],
+        [v for _, _, v in checks],
+        graph,
+        distances,
+        ring_width,
+        restore,
+    )
+    held_out = {}
+    for (j, r, _), score in zip(checks, scores, strict=True):
+        held_out.setdefault((j, r), []).append(score)
     out = {}
     for j in targets:
         points = P[j].copy()
@@ -286,18 +314,13 @@ def repair_samples(
         repairs = []
         doubtful = False
         simple = P.shape[2] == 2 and is_simple_polygon(P[j])
-        for region in _regions(~trusted[j], graph):
-            missing = bool((~observed[j, region]).any())
-            if not missing and len(region) < min_region:
+        for r, (region, missing, ring, _) in enumerate(plans[j]):
+            if ring is None:
                 # a doubtful point or two is no region to judge: kept as measured
                 repairs.append(RegionRepair(region, False, "kept", {}, {}, float("nan")))
                 conf[region] = 0.0
                 continue
-            ring = _ring(region, trusted[j], distances, ring_width)
-            errors, worst, ring_typical = _validate(
-                P, trusted, j, region, ring, graph, distances, ring_width, restore,
-                n_validation, rng,
-            )  # fmt: skip
+            errors, worst, ring_typical = _summarise(held_out.get((j, r), []))
             candidates, spread, ring_error = _candidates(P, A, trusted, j, region, ring, graph)
             order = sorted(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
@@ -356,38 +379,78 @@ def repair_samples(
     return out
 
 
-def _validate(P, trusted, j, region, ring, graph, distances, width, restore, n_val, rng):
-    """Held-out errors of each fill (median, largest) and the validation rims' residual."""
-    n = len(P)
+def _validators(trusted, j, region, ring, n_val, rng) -> list[int]:
+    """Up to ``n_val`` samples, drawn at random, that hold the region (and most of its rim)."""
     pool = [
         v
-        for v in range(n)
+        for v in range(len(trusted))
         if v != j
         and trusted[v, region].mean() >= 0.95
         and (len(ring) == 0 or trusted[v, ring].mean() >= 0.9)
     ]
-    errors = {k: [] for k in FILLS}
-    rings = []
     if not pool:
-        nan = {k: float("nan") for k in FILLS}
-        return nan, nan, float("nan")
-    chosen = rng.choice(pool, size=min(n_val, len(pool)), replace=False)
-    # hide the region in at most a quarter of the group at once: hidden together with the
-    # sample's own loss, a larger share leaves too few observed samples there, and the low-rank
-    # fit (whose lambda is small for long shape vectors) then shrinks towards zero
-    batch = max(1, (n - 1) // 4)
-    for start in range(0, len(chosen), batch):
-        part = chosen[start : start + batch]
+        return []
+    return [int(v) for v in rng.choice(pool, size=min(n_val, len(pool)), replace=False)]
+
+
+def _rounds(regions, samples, n, m) -> list[list[int]]:
+    """Pack held-out checks ``(regions[i], samples[i])`` into few group restorations.
+
+    One restoration hides a region in each of several samples at once. A sample validates at
+    most one region per restoration, and no point is hidden in more than a quarter of the
+    group: hidden together with the damaged samples' own loss, a larger share leaves too few
+    observed samples there, and the low-rank fit (whose lambda is small for long shape
+    vectors) then shrinks towards zero. First fit in the checks' order (deterministic).
+    """
+    cap = max(1, (n - 1) // 4)
+    rounds, busy, load = [], [], []
+    for i, (region, v) in enumerate(zip(regions, samples, strict=True)):
+        for k in range(len(rounds)):
+            if v not in busy[k] and load[k][region].max() < cap:
+                break
+        else:
+            rounds.append([])
+            busy.append(set())
+            load.append(np.zeros(m, dtype=np.int64))
+            k = len(rounds) - 1
+        rounds[k].append(i)
+        busy[k].add(v)
+        load[k][region] += 1
+    return rounds
+
+
+def _validate(P, trusted, regions, samples, graph, distances, width, restore):
+    """Held-out score of every check: a sample's copy of a region restored while hidden.
+
+    Returns, per check, the dict of each fill's mean error over the region's trusted points
+    of that sample, and the validation rim's residual (:func:`_local_fill`).
+    """
+    n, m, _ = P.shape
+    scores = [None] * len(regions)
+    for part in _rounds(regions, samples, n, m):
         hidden = trusted.copy()
-        hidden[np.ix_(part, region)] = False
+        for i in part:
+            hidden[samples[i], regions[i]] = False
         A_cv = restore(P, hidden)
-        for v in part:
+        for i in part:
+            v, region = samples[i], regions[i]
             ring_v = _ring(region, hidden[v], distances, width)
             candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
-            rings.append(ring_error)
             scored = region[trusted[v, region]]  # its own doubtful points prove nothing
-            for k, fill in candidates.items():
-                errors[k].append(float(np.linalg.norm(fill[scored] - P[v, scored], axis=1).mean()))
+            errors = {
+                k: float(np.linalg.norm(fill[scored] - P[v, scored], axis=1).mean())
+                for k, fill in candidates.items()
+            }
+            scores[i] = (errors, ring_error)
+    return scores
+
+
+def _summarise(scores):
+    """Median and largest held-out error of each fill, and the validation rims' median residual."""
+    if not scores:
+        nan = {k: float("nan") for k in FILLS}
+        return nan, nan, float("nan")
+    errors = {k: [e[k] for e, _ in scores if k in e] for k in FILLS}
     median = {k: float(np.median(e)) if e else float("nan") for k, e in errors.items()}
     worst = {k: float(np.max(e)) if e else float("nan") for k, e in errors.items()}
-    return median, worst, float(np.median(rings))
+    return median, worst, float(np.median([r for _, r in scores]))
