@@ -33,10 +33,25 @@ def farthest_point_sample(points: np.ndarray, n_points: int, rng) -> np.ndarray:
     n_points = min(n_points, len(points))
     chosen = np.empty(n_points, dtype=np.int64)
     chosen[0] = rng.integers(len(points))
-    dist = np.sum((points - points[chosen[0]]) ** 2, axis=1)
+    # squared distances coordinate by coordinate, in the order of a row sum (the same bits as
+    # np.sum((points - p) ** 2, axis=1), about 4x faster on (n, 3) points)
+    columns = np.ascontiguousarray(np.asarray(points, dtype=float).T)
+    dist, step = np.empty(len(points)), np.empty(len(points))
+
+    def squared(k, out):
+        np.subtract(columns[0], columns[0, k], out=out)
+        np.multiply(out, out, out=out)
+        for c in columns[1:]:
+            np.subtract(c, c[k], out=step)
+            np.multiply(step, step, out=step)
+            np.add(out, step, out=out)
+        return out
+
+    squared(chosen[0], dist)
+    near = np.empty(len(points))
     for k in range(1, n_points):
         chosen[k] = int(np.argmax(dist))
-        np.minimum(dist, np.sum((points - points[chosen[k]]) ** 2, axis=1), out=dist)
+        np.minimum(dist, squared(chosen[k], near), out=dist)
     return chosen
 
 
