@@ -3,6 +3,15 @@
 # exported restorations in template order, the clusters, the sheet's labels); and its figures.
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    figure_compare_distance,
+    figure_compare_embedding,
+    figure_compare_filter,
+    figure_compare_biclusters,
+    figure_compare_regions,
+
+
 rule compare:
     input:
         restored=collect("results/restored/{sample}.npz", sample=SAMPLES),

@@ -3,6 +3,13 @@
 # of groups, outliers; and its figures (Figs. 15-17 after the paper).
 
 
+# Light rules run on the submitting host under a cluster executor (issue 12).
+localrules:
+    figure_groups_members,
+    figure_groups_dendrogram,
+    figure_groups_sitemap,
+
+
 rule groups:
     input:
         matrix="results/matrix/high.npz",

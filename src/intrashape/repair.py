@@ -19,6 +19,11 @@ when it is held out of the group's intact samples:
     the harmonic (graph-Laplace) interpolation from the rim: what a hole-filling method
     without the group would do.
 
+The held-out copies of all the targets' regions are validated together: one restoration of
+the group hides a region in each of many samples at once (a sample holds out one region, and no
+point is hidden in more than a quarter of the group), so the number of restorations grows with
+the regions a sample must validate, not with the regions of the group.
+
 A corrupted region is replaced only when the group agrees on what belongs there and the
 measurement is reliably far from it: its deviation from the best fill must exceed
 ``keep_factor`` times both the fill's largest validated error and the spread of the locally

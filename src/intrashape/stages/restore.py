@@ -184,7 +184,10 @@ def refine(
     keep = [columns.index(ids.index(s)) for s in members]
     dim = matrix.dim
 
+    restorations = []
+
     def model(points, trusted):
+        restorations.append(1)
         mask = np.repeat(trusted.T, dim, axis=0)
         D_cv = points.reshape(len(points), -1).T
         return unstack(
@@ -205,6 +208,13 @@ def refine(
         restore=model,
         ring_width=RING_WIDTH[dim],
         seed=seed,
+    )
+    log.info(
+        "cluster %d: %d damaged region(s) of %d members validated in %d held-out restorations",
+        cluster,
+        sum(len(repairs[k].regions) for k in keep),
+        len(keep),
+        len(restorations),
     )
     for k in keep:
         rep = repairs[k]
