@@ -6,9 +6,10 @@
 
 Every ``--every`` seconds it lists the processes running a rule script (``.snakemake/scripts/
 tmp*.<script>.py`` in their command line, as Snakemake starts them) and keeps, per process, the
-script's name, the first and last time it was seen, its largest resident set size (RSS) and
-its CPU time; on SIGTERM or SIGINT it writes one row a job. Jobs shorter than the sampling
-interval can be missed: the table says how many jobs of each rule it saw.
+script's name, its working directory (the run's), the first and last time it was seen, its
+largest resident set size (RSS) and its CPU time; on SIGTERM or SIGINT it writes one row a job.
+Jobs shorter than the sampling interval can be missed: the table says how many jobs of each rule
+it saw.
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ def main():
 
     def write(*_):
         with open(args.out, "w") as f:
-            f.write("pid\tscript\tstart\tend\tpeak_rss_mb\tcpu_s\n")
+            f.write("pid\tscript\tdirectory\tstart\tend\tpeak_rss_mb\tcpu_s\n")
             for pid, j in sorted(jobs.items(), key=lambda kv: kv[1]["start"]):
                 f.write(
-                    f"{pid}\t{j['script']}\t{j['start']:.2f}\t{j['end']:.2f}\t"
+                    f"{pid}\t{j['script']}\t{j['cwd']}\t{j['start']:.2f}\t{j['end']:.2f}\t"
                     f"{j['rss'] / 2**20:.1f}\t{j['cpu']:.2f}\n"
                 )
         sys.exit(0)
@@ -50,12 +51,13 @@ def main():
             if not match:
                 continue
             try:
-                rss = proc.memory_info().rss
+                rss, cwd = proc.memory_info().rss, proc.cwd()
                 cpu = sum(proc.cpu_times()[:2])
             except psutil.Error:
                 continue
             job = jobs.setdefault(
-                proc.info["pid"], {"script": match.group(1), "start": now, "rss": 0, "cpu": 0.0}
+                proc.info["pid"],
+                {"script": match.group(1), "cwd": cwd, "start": now, "rss": 0, "cpu": 0.0},
             )
             job["end"], job["rss"], job["cpu"] = now, max(job["rss"], rss), max(job["cpu"], cpu)
         time.sleep(args.every)

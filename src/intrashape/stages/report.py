@@ -21,6 +21,7 @@ from intrashape.figures.restoration import (
     plot_confidence,
     plot_restoration_summary,
 )
+from intrashape.geometry.meshes import cluster_vertices
 from intrashape.io import Shape
 from intrashape.matrix import point_mask, unstack
 
@@ -94,6 +95,22 @@ def cluster_figure(
 
 
 MAX_TRUTH_TRIANGLES = 100_000
+#: A finer mesh is drawn reduced to about this many vertices (vertex clustering).
+DRAWN_VERTICES = 20_000
+
+
+def drawable_mesh(points: np.ndarray, faces: np.ndarray | None):
+    """A mesh as it is drawn in a figure panel: reduced when it is finer than a panel shows.
+
+    A mesh of more than :data:`MAX_TRUTH_TRIANGLES` triangles is reduced to about
+    :data:`DRAWN_VERTICES` vertices by :func:`intrashape.geometry.meshes.cluster_vertices`
+    (a 500,000-vertex scan drawn as a million triangles took 4.5 GB and minutes per figure for
+    a panel of a few hundred pixels). Returns ``(points, faces)``; a cloud is returned as is.
+    """
+    if faces is None or len(faces) <= MAX_TRUTH_TRIANGLES:
+        return points, faces
+    reduced = cluster_vertices(points, faces, DRAWN_VERTICES)
+    return reduced.points, reduced.faces
 
 
 def truth_in_template_frame(
@@ -102,14 +119,11 @@ def truth_in_template_frame(
     """A damaged sample's undamaged original carried into the template frame, for figures.
 
     The damaged copy keeps the original's coordinates, so the sample's normalisation and
-    alignment (input -> normalised -> template frame) apply to the original as well. A mesh
-    of more than :data:`MAX_TRUTH_TRIANGLES` triangles is drawn as its vertices.
+    alignment (input -> normalised -> template frame) apply to the original as well. A fine
+    mesh is reduced for drawing (:func:`drawable_mesh`).
     """
     to_template = matched.transform.compose(normalized.transform)
-    faces = original.faces
-    if faces is not None and len(faces) > MAX_TRUTH_TRIANGLES:
-        faces = None
-    return to_template.apply(original.points), faces
+    return drawable_mesh(to_template.apply(original.points), original.faces)
 
 
 def matching_figure(
@@ -120,12 +134,10 @@ def matching_figure(
     Both shapes, before and after matching, and the correspondence drawn as lines, from the
     sample's match record.
     """
-    faces = normalized.faces
-    if faces is not None and len(faces) > MAX_TRUTH_TRIANGLES:
-        faces = None
+    points, faces = drawable_mesh(matched.transform.apply(normalized.points), normalized.faces)
     return plot_matching(
         template.high_points,
-        matched.transform.apply(normalized.points),
+        points,
         matched.high_points,
         matched.high_observed,
         path,
