@@ -424,10 +424,29 @@ def mem_refine(wildcards, attempt):
 
 
 def runtime_refine(wildcards, attempt):
-    """Minutes. CPU grows with D x samples (c auto, the repair): 9-11 s at 12 samples (D 1.5
-    MB), 66-69 s at 48 (5.9 MB), 245 s at 96 (11.8 MB), i.e. 0.22-0.24 s per MB x sample
-    beyond 12; asked for as 3 x that."""
-    return int((10 + 0.012 * _matrix_mb("high") * len(SAMPLES)) * attempt)
+    """Minutes. CPU grows with D x samples (c auto, the repair's held-out restorations, which
+    share group restorations since issue 12): 282 s for the 160-member cluster of the
+    161-scan run (D 38.6 MB; benchmarks/RESULTS_paper_scale.md), 0.046 s per MB x sample;
+    asked for as 3 x that."""
+    return int((10 + 0.0025 * _matrix_mb("high") * len(SAMPLES)) * attempt)
+
+
+def mem_evaluate(wildcards, input, attempt):
+    """evaluate holds one damaged sample's original and damaged copy at a time: 1.8 GB for a
+    24 MB scan and its 20 MB copy (161-scan run), asked for as 60 x that pair."""
+    pair = max(map(_size_mb, input.originals), default=0) + max(
+        map(_size_mb, input.damaged), default=0
+    )
+    return int((BASE_MB + 60 * pair) * attempt)
+
+
+def runtime_evaluate(wildcards, attempt):
+    """Minutes: 6.7 s of CPU a damaged 500,000-vertex scan (161-scan run), asked for as 3 x."""
+    return int((10 + 0.35 * len(SHEET.damaged)) * attempt)
+
+
+def _size_mb(path):
+    return Path(path).stat().st_size / 2**20
 
 
 def mem_rpca_high(wildcards, attempt):

@@ -49,8 +49,8 @@ rule evaluate:
         "../envs/intrashape.yaml"
     threads: 1
     resources:
-        mem_mb=mem_inputs,
-        runtime=runtime_inputs,
+        mem_mb=mem_evaluate,
+        runtime=runtime_evaluate,
     params:
         samples=SHEET.damaged,
     script:
