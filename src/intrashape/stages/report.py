@@ -64,15 +64,32 @@ def cluster_figure(
 ) -> str:
     """A cluster's matched inputs above their exported restorations (Figs. 13-14).
 
+    A cluster of more than :data:`MAX_GALLERY` members shows that many: its damaged and its
+    unreliably restored members first, then the others in order (the title says so); 160
+    panels are unreadable and took 4 GB to draw.
+
     The restored row is what export writes (``results/restored/{sample}.npz``), in the
     template frame: the repaired shape with ``merge`` (``restore.merge``), else the low-rank
     estimate A. ``damaged``: ids of synthetically damaged samples; ``truth``: sample id ->
     its undamaged original in the template frame (:func:`truth_in_template_frame`).
     """
-    cols = matrix.columns(refined.sample_ids)
     ids = refined.sample_ids.tolist()
+    marked = [s in set(damaged) or not ok for s, ok in zip(ids, refined.reliable, strict=True)]
+    keep = np.arange(len(ids))
+    title = f"Cluster {cluster}: inputs above their exported restorations"
+    if len(ids) > MAX_GALLERY:
+        # the damaged and the unreliably restored members first, then the others in order
+        first = np.flatnonzero(marked)[:MAX_GALLERY]
+        rest = np.flatnonzero(~np.asarray(marked))[: MAX_GALLERY - len(first)]
+        keep = np.sort(np.concatenate([first, rest]))
+        title = (
+            f"Cluster {cluster}: {len(keep)} of its {len(ids)} members (the damaged and "
+            f"unreliably restored first), inputs above their exported restorations"
+        )
+    ids = [ids[k] for k in keep]
+    cols = matrix.columns(ids)
     truth = truth or {}
-    shown = refined.repaired if merge else refined.A
+    shown = (refined.repaired if merge else refined.A)[:, keep]
     what = (
         "the exported shapes (results/restored/{sample}.npz: measured where it fits the group,"
         " damaged regions repaired)"
@@ -86,7 +103,7 @@ def cluster_figure(
         unstack(shown, matrix.dim),
         path,
         faces=template.high_faces,
-        title=f"Cluster {cluster}: inputs above their exported restorations",
+        title=title,
         damaged=np.array([s in set(damaged) for s in ids], dtype=bool),
         truth=[truth.get(s) for s in ids],
         restored_label="exported",
@@ -95,6 +112,8 @@ def cluster_figure(
 
 
 MAX_TRUTH_TRIANGLES = 100_000
+#: Members shown in a cluster's figure at most.
+MAX_GALLERY = 24
 #: A finer mesh is drawn reduced to about this many vertices (vertex clustering).
 DRAWN_VERTICES = 20_000
 
