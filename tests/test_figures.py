@@ -446,3 +446,15 @@ def test_matching_3d_mesh(tmp_path, sphere):
         sample_faces=faces,
     )
     _check_png(out)
+
+
+def test_a_large_cluster_figure_shows_its_damaged_members_first():
+    from intrashape.stages.report import gallery_members
+
+    marked = np.zeros(160, bool)
+    marked[[9, 19, 150, 159]] = True
+    keep = gallery_members(marked, 24)
+    assert len(keep) == 24 and {9, 19, 150, 159} <= set(keep.tolist())
+    assert list(keep) == sorted(keep) and set(keep[:20].tolist()) <= set(range(24))
+    assert list(gallery_members(np.ones(30, bool), 24)) == list(range(24))
+    assert list(gallery_members(np.zeros(5, bool), 24)) == list(range(5))

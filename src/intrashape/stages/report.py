@@ -51,6 +51,25 @@ def dendrogram_figure(clusters: ClusterRecord, path, *, damaged=()) -> str:
     )
 
 
+def gallery_members(marked, limit: int) -> np.ndarray:
+    """Sorted indices of at most ``limit`` members: the ``marked`` ones first, then the others.
+
+    Parameters
+    ----------
+    marked : (n,) bool array
+        Members that must be shown if there is room (damaged, unreliably restored).
+    limit : int
+
+    Returns
+    -------
+    (min(n, limit),) int array
+    """
+    marked = np.asarray(marked, dtype=bool)
+    first = np.flatnonzero(marked)[:limit]
+    rest = np.flatnonzero(~marked)[: limit - len(first)]
+    return np.sort(np.concatenate([first, rest]))
+
+
 def cluster_figure(
     refined: RefinementRecord,
     matrix: MatrixRecord,
@@ -78,10 +97,7 @@ def cluster_figure(
     keep = np.arange(len(ids))
     title = f"Cluster {cluster}: inputs above their exported restorations"
     if len(ids) > MAX_GALLERY:
-        # the damaged and the unreliably restored members first, then the others in order
-        first = np.flatnonzero(marked)[:MAX_GALLERY]
-        rest = np.flatnonzero(~np.asarray(marked))[: MAX_GALLERY - len(first)]
-        keep = np.sort(np.concatenate([first, rest]))
+        keep = gallery_members(marked, MAX_GALLERY)
         title = (
             f"Cluster {cluster}: {len(keep)} of its {len(ids)} members (the damaged and "
             f"unreliably restored first), inputs above their exported restorations"
