@@ -148,6 +148,15 @@ def template_normalized(wildcards):
     return f"results/normalized/{template_id()}.npz"
 
 
+def template_record(wildcards):
+    """results/template/template.npz for the per-sample rules, asked for only once the
+    template is known. Were the path a plain input, every align and match job would be
+    planned before the `choose_template` checkpoint ran and stay planned after it, so adding a
+    scan would rerun every correspondence even when the consensus keeps its template."""
+    template_id()
+    return "results/template/template.npz"
+
+
 def template_original(wildcards):
     return SHEET.original_path(template_id())
 

@@ -5,7 +5,7 @@
 rule align:
     input:
         sample="results/normalized/{sample}.npz",
-        template="results/template/template.npz",
+        template=template_record,
         code=code_for("scripts/align.py"),
     output:
         "results/aligned/{sample}.npz",
@@ -36,7 +36,7 @@ rule match:
         unpack(landmark_files),
         aligned="results/aligned/{sample}.npz",
         sample="results/normalized/{sample}.npz",
-        template="results/template/template.npz",
+        template=template_record,
         code=code_for("scripts/match.py"),
     output:
         "results/matched/{sample}.npz",

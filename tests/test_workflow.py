@@ -335,30 +335,47 @@ def test_editing_a_module_reruns_exactly_the_rules_that_import_it(copied_run, mo
 
 
 def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run):
-    # The last test of this module's run: it adds b9 for real. With `template: auto` a new
-    # scan may move the consensus (and then every correspondence reruns), so README tells a
-    # growing study to pin the chosen template; pinned, only the new scan's jobs rerun.
+    # The last test of this module's run: it adds samples for real. With `template: auto` the
+    # new scan reruns the consensus; when it keeps its template, only the new scan's
+    # correspondence and the group stages rerun (until issue 12's paper-scale run every align
+    # and match job reran, since they were planned before the checkpoint). b8 is a second scan
+    # of butterfly-6, which keeps the consensus on this group (other bundled butterflies move
+    # it, and then every correspondence reruns, rightly).
     workdir, rows = butterfly_run
     proc = snakemake(workdir, "-n")
     assert "Nothing to be done" in proc.stdout + proc.stderr
-    choice = pd.read_csv(workdir / "results" / "template" / "choice.tsv", sep="\t")
-    chosen = choice.set_index("sample")["chosen"].idxmax()
-    config = workdir / "config.yaml"
-    config.write_text(config.read_text() + f"template: {chosen}\n")
+
+    def chosen():
+        choice = pd.read_csv(workdir / "results" / "template" / "choice.tsv", sep="\t")
+        return choice.set_index("sample")["chosen"].idxmax()
+
+    before = chosen()
     template_mtime = (workdir / "results" / "template" / "template.npz").stat().st_mtime
-    pinned = snakemake(workdir, "-n")
-    assert "Nothing to be done" in pinned.stdout + pinned.stderr  # pinning reruns nothing
     sheet = workdir / "samples.tsv"
-    sheet.write_text(sheet.read_text() + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
+    sheet.write_text(sheet.read_text() + f"b8\t{BUTTERFLIES / 'butterfly-6.gif'}\n")
     proc = snakemake(workdir)
+    assert chosen() == before
     jobs = jobs_by_rule(proc.stdout + proc.stderr)
     per_sample = {(r, s) for r, s in jobs if r in {"damage", "normalize", "align", "match"}}
-    assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
+    assert per_sample == {("normalize", "b8"), ("align", "b8"), ("match", "b8")}
     rules = {r for r, _ in jobs}
-    assert {"assemble", "restore_rough", "cluster"} <= rules
+    assert {"choose_template", "assemble", "restore_rough", "cluster"} <= rules
     assert "template" not in rules
     assert (workdir / "results" / "template" / "template.npz").stat().st_mtime == template_mtime
-    assert (workdir / "results" / "restored" / "b9.csv").exists()
+    assert (workdir / "results" / "restored" / "b8.csv").exists()
+    # Pinned (what README advises for a growing study), the consensus is not even rerun:
+    # a dry run then knows the whole plan.
+    config = workdir / "config.yaml"
+    config.write_text(config.read_text() + f"template: {before}\n")
+    pinned = snakemake(workdir, "-n")
+    assert "Nothing to be done" in pinned.stdout + pinned.stderr  # pinning reruns nothing
+    sheet.write_text(sheet.read_text() + f"b9\t{BUTTERFLIES / 'butterfly-9.gif'}\n")
+    dry = snakemake(workdir, "-n")
+    plan = jobs_by_rule(dry.stdout + dry.stderr)
+    per_sample = {(r, s) for r, s in plan if r in {"damage", "normalize", "align", "match"}}
+    assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
+    assert {"assemble", "restore_rough"} <= {r for r, _ in plan}
+    assert not {"template", "choose_template"} & {r for r, _ in plan}
 
 
 FACES_CONFIG = """
