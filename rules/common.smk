@@ -152,8 +152,10 @@ def template_record(wildcards):
     """results/template/template.npz for the per-sample rules, asked for only once the
     template is known. Were the path a plain input, every align and match job would be
     planned before the `choose_template` checkpoint ran and stay planned after it, so adding a
-    scan would rerun every correspondence even when the consensus keeps its template."""
-    template_id()
+    scan would rerun every correspondence even when the consensus keeps its template. Only
+    waits for the checkpoint (no read of its table: this runs for every job at DAG build)."""
+    if not SHEET.template:
+        checkpoints.choose_template.get()
     return "results/template/template.npz"
 
 

@@ -35,6 +35,14 @@ __all__ = [
 ]
 
 
+#: A mesh of more triangles is drawn reduced (:func:`drawable_mesh`).
+MAX_TRUTH_TRIANGLES = 100_000
+#: Members shown in a cluster's figure at most.
+MAX_GALLERY = 24
+#: A finer mesh is drawn reduced to about this many vertices (vertex clustering).
+DRAWN_VERTICES = 20_000
+
+
 def dendrogram_figure(clusters: ClusterRecord, path, *, damaged=()) -> str:
     """The dendrogram of the rough restorations with the cut (Figs. 11-12).
 
@@ -93,7 +101,8 @@ def cluster_figure(
     its undamaged original in the template frame (:func:`truth_in_template_frame`).
     """
     ids = refined.sample_ids.tolist()
-    marked = [s in set(damaged) or not ok for s, ok in zip(ids, refined.reliable, strict=True)]
+    damaged = set(damaged)
+    marked = [s in damaged or not ok for s, ok in zip(ids, refined.reliable, strict=True)]
     keep = np.arange(len(ids))
     title = f"Cluster {cluster}: inputs above their exported restorations"
     if len(ids) > MAX_GALLERY:
@@ -120,18 +129,11 @@ def cluster_figure(
         path,
         faces=template.high_faces,
         title=title,
-        damaged=np.array([s in set(damaged) for s in ids], dtype=bool),
+        damaged=np.array([s in damaged for s in ids], dtype=bool),
         truth=[truth.get(s) for s in ids],
         restored_label="exported",
         restored_note=what,
     )
-
-
-MAX_TRUTH_TRIANGLES = 100_000
-#: Members shown in a cluster's figure at most.
-MAX_GALLERY = 24
-#: A finer mesh is drawn reduced to about this many vertices (vertex clustering).
-DRAWN_VERTICES = 20_000
 
 
 def drawable_mesh(points: np.ndarray, faces: np.ndarray | None):
