@@ -7,7 +7,8 @@
 Every ``--every`` seconds it lists the processes running a rule script (``.snakemake/scripts/
 tmp*.<script>.py`` in their command line, as Snakemake starts them) and keeps, per process, the
 script's name, its working directory (the run's), the first and last time it was seen, its
-largest resident set size (RSS) and its CPU time; on SIGTERM or SIGINT it writes one row a job.
+largest resident set size (RSS) and its CPU time (psutil, installed with snakemake); on SIGTERM
+or SIGINT it writes one row a job.
 Jobs shorter than the sampling interval can be missed: the table says how many jobs of each rule
 it saw.
 """

@@ -2,7 +2,7 @@
 # installed, editable, into the Python that runs Snakemake (`bash install.sh`), and Snakemake
 # passes that interpreter's sys.path on to every rule script (rules/common.smk).
 # tensorly and scikit-learn serve the coming comparison stage (Sec. 5: tensor decomposition,
-# k-means/ARI); open3d the robustness work (normals, point-to-plane ICP).
+# k-means/ARI); open3d the exact point-to-mesh distances of the evaluation.
 channels:
   - conda-forge
   - nodefaults
