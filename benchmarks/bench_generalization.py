@@ -389,13 +389,29 @@ def error_lines(log: str, n: int = 3) -> str:
     return " | ".join(hits[-n:]) if hits else " | ".join(x for x in lines[-n:] if x)
 
 
-def run_group(gdir: Path, workflow: Path, cores: int, extra: dict, timeout: float) -> dict:
-    """Run the workflow on one group; return rc, seconds and error lines (also in run.json)."""
+def run_group(
+    gdir: Path, workflow: Path, cores: int, extra: dict, timeout: float, rerun_from=None
+) -> dict:
+    """Run the workflow on one group; return rc, seconds and error lines (also in run.json).
+
+    With ``rerun_from`` (a rule name) the group's kept outputs are reused: every output is
+    first marked up to date (``--touch``), then that rule and everything after it rerun
+    (``--forcerun RULE --rerun-triggers mtime``), so a change to the group stages is scored
+    without rerunning the per-sample correspondence.
+    """
     config = {"samples": str((gdir / "samples.tsv").resolve()), **extra}
-    (gdir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    if not rerun_from:
+        (gdir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     snakemake = Path(sys.executable).parent / "snakemake"
     cmd = [str(snakemake), "--snakefile", str(workflow / "Snakefile"), "--directory", str(gdir)]
     cmd += ["--configfile", str(gdir / "config.yaml"), "--cores", str(cores)]
+    if rerun_from:
+        touched = subprocess.run(
+            [*cmd, "--touch"], capture_output=True, text=True, env=job_env(workflow)
+        )
+        if touched.returncode != 0:
+            raise RuntimeError(f"{gdir.name}: --touch failed: {error_lines(touched.stdout)}")
+        cmd += ["--forcerun", rerun_from, "--rerun-triggers", "mtime"]
     start = time.perf_counter()
     with open(gdir / "snakemake.log", "w") as log:
         proc = subprocess.Popen(
@@ -412,6 +428,12 @@ def run_group(gdir: Path, workflow: Path, cores: int, extra: dict, timeout: floa
             proc.wait()
             rc = "timeout"
     run = {"rc": rc, "seconds": time.perf_counter() - start, "command": " ".join(cmd)}
+    if rerun_from:
+        previous = (
+            json.loads((gdir / "run.json").read_text()) if (gdir / "run.json").exists() else {}
+        )
+        run["rerun_from"] = rerun_from
+        run["seconds_before"] = previous.get("seconds")
     if rc != 0:
         text = (gdir / "snakemake.log").read_text(errors="replace")
         run["error"] = f"timeout after {timeout:.0f} s" if rc == "timeout" else error_lines(text)
@@ -766,6 +788,16 @@ def write_results(path: Path, rows: pd.DataFrame, runs: dict, info: dict, notes:
             if "evaluated" in info
             else []
         ),
+        *(
+            [
+                "- per-sample stages (normalize ... match) kept from: "
+                f"`{info.get('first_run', '?')}`;"
+                f" `{info['rerun_from']}` and every stage after it rerun by this command"
+                " (`--rerun-from`; times are of the rerun)"
+            ]
+            if info.get("rerun_from")
+            else []
+        ),
         f"- machine: {info['machine']}",
         f"- workflow: `{info['workflow']}` at commit {info['commit']}",
         f"- library imported by the jobs: `{info['library']}`",
@@ -855,6 +887,12 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--evaluate-only", action="store_true", help="re-evaluate kept runs, run nothing"
     )
+    parser.add_argument(
+        "--rerun-from",
+        metavar="RULE",
+        help="reuse the kept outputs of each group (--keep) and rerun RULE and what follows "
+        "(e.g. refine: score a change to the restoration without rerunning the correspondence)",
+    )
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--list", action="store_true", help="list the groups and exit")
     args = parser.parse_args(argv)
@@ -873,6 +911,9 @@ def main(argv=None) -> None:
             if run["rc"] != 0 and run["rc"] != "timeout":
                 run["error"] = error_lines((gdir / "snakemake.log").read_text(errors="replace"))
             notes[group.name] = []
+        elif args.rerun_from:
+            notes[group.name] = []
+            run = run_group(gdir, workflow, args.cores, extra, args.timeout, args.rerun_from)
         else:
             notes[group.name] = prepare(group, gdir, args.seed)
             run = run_group(gdir, workflow, args.cores, extra, args.timeout)
@@ -886,7 +927,7 @@ def main(argv=None) -> None:
             runs[group.name] = run
             continue
         all_rows += rows
-        if not args.keep and not args.evaluate_only:
+        if not args.keep and not args.evaluate_only and not args.rerun_from:
             for sub in ("results", ".snakemake"):
                 shutil.rmtree(gdir / sub, ignore_errors=True)
         ratios = [r["ratio"] for r in rows if r["damage"] != "intact"]
@@ -910,6 +951,13 @@ def main(argv=None) -> None:
         "cores": args.cores,
         "sets": " ".join(args.sets),
     }
+    if args.rerun_from:
+        info["rerun_from"] = args.rerun_from
+        if (work / "info.json").exists():
+            first = json.loads((work / "info.json").read_text())
+            info["first_run"] = (
+                first.get("first_run") or f"{first['command']} (workflow commit {first['commit']})"
+            )
     if args.evaluate_only and (work / "info.json").exists():
         info = {
             **json.loads((work / "info.json").read_text()),

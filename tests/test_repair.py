@@ -226,3 +226,113 @@ def test_the_checks_of_many_regions_share_few_group_restorations(rng):
         assert [r.fill for r in out[j].regions] != ["kept"]
         err = np.linalg.norm(out[j].points[disc] - truth[j, disc], axis=1).mean()
         assert err < 0.05, (j, err)
+
+
+def test_the_measured_flanks_of_a_missing_region_are_kept(rng):
+    """Screening often doubts the measured points beside a gap (the group fits them worse
+    because of the gap next to them). They are measurements: only the missing points are
+    filled, meeting them, even where the group's estimate disagrees with the flanks."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    r = np.linalg.norm(grid, axis=1)
+    hole, flank = r < 0.25, (r >= 0.25) & (r < 0.45)
+    observed[0, hole] = False
+    P[0, hole] = 0.0
+    confidence[0, flank] = 1.0  # screened as corrupt, yet measured right
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    A[0, :, 2] += 0.3  # the group's estimate of sample 0 is far off everywhere
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        confidence,
+        [0],
+        graph=graph,
+        distances=distances,
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )[0]
+    assert np.array_equal(out.points[~hole], P[0, ~hole])  # every measured point kept
+    assert np.all(out.method[flank] == 0) and np.all(out.method[hole] > 0)
+    assert np.all(out.confidence[flank] == 0.0) and np.all(out.confidence[hole] == 1.0)
+    kinds = sorted((r.missing, r.fill) for r in out.regions)
+    assert kinds[0] == (False, "kept") and kinds[1][0] and kinds[1][1] != "kept"
+    # the fill meets the kept flanks: the hole comes back close to the truth
+    err = np.linalg.norm(out.points[hole] - truth[0, hole], axis=1).mean()
+    assert err < 0.05, err
+
+
+def test_a_doubtful_rim_around_a_tiny_spot_does_not_flag_the_sample(rng):
+    """A smooth fill of a missing spot narrower than half the rim width is as good as any:
+    a sample with one or two missing points in a rim the group does not fit is still
+    reliably restored (at scale, every damaged scan had such spots and was flagged)."""
+    grid, truth = bumpy_group(rng)
+    r = np.linalg.norm(grid, axis=1)
+    rim = (r >= 0.1) & (r < 0.6)
+    graph = neighbour_graph(grid, k=8)
+    distances = template_distances(truth.mean(axis=0), ordered=False, radius=0.5)
+    for spot, reliable in ((np.argsort(r)[:2], True), (np.flatnonzero(r < 0.25), False)):
+        P = truth.copy()
+        observed = np.ones(P.shape[:2], bool)
+        observed[0, spot] = False
+        P[0, spot] = 0.0
+        P[0, rim, 2] += 0.3 * np.sin(9 * grid[rim, 0])  # a rim the aligned group does not fit
+        P[0, spot, 2] = 0.0
+        out = repair_samples(
+            P,
+            mean_of_trusted(P, observed),
+            observed,
+            np.zeros(P.shape[:2]),
+            [0],
+            graph=graph,
+            distances=distances,
+            restore=mean_of_trusted,
+            ring_width=0.3,
+            seed=0,
+        )[0]
+        assert np.all(out.method[spot] == 3)  # filled smoothly from the doubtful rim
+        assert out.reliable is reliable, (len(spot), out.reliable)
+
+
+def test_a_gap_fill_that_would_cross_the_outline_is_refused(rng):
+    """A 2D gap sample's outline with its substituted points is no polygon, yet its repair
+    must still keep the outline simple: a group estimate that runs backwards through the gap
+    (a figure eight) is refused for the next best fill."""
+    from intrashape.geometry.polygons import is_simple_polygon
+
+    n, m = 10, 200
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    circle = np.column_stack([np.cos(t), np.sin(t)])
+    truth = np.stack([rng.uniform(0.9, 1.1) * circle + rng.normal(0, 0.05, 2) for _ in range(n)])
+    gap = np.arange(20, 50)
+    P = truth.copy()
+    observed = np.ones((n, m), bool)
+    observed[0, gap] = False
+    P[0, gap] = rng.normal(0, 0.5, (len(gap), 2))  # substituted: no polygon with them
+    A = truth.copy()
+    A[0, gap] = truth[0, gap[::-1]]  # the group estimate runs backwards: a figure eight
+
+    def perfect(points, trusted):  # the held-out copies restore exactly: "group" ranks first
+        return truth.copy()
+
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        np.zeros((n, m)),
+        [0],
+        graph=neighbour_graph(truth.mean(axis=0), ordered=True),
+        distances=template_distances(truth.mean(axis=0), ordered=True, radius=0.5),
+        restore=perfect,
+        ring_width=0.25,
+        seed=0,
+    )[0]
+    fills = [r.fill for r in out.regions if r.missing]
+    assert fills and fills[0] != "group", fills
+    assert is_simple_polygon(out.points)
+    assert np.linalg.norm(out.points[gap] - truth[0, gap], axis=1).mean() < 0.05

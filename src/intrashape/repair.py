@@ -27,14 +27,20 @@ the regions a sample must validate, not with the regions of the group.
 A corrupted region is replaced only when the group agrees on what belongs there and the
 measurement is reliably far from it: its deviation from the best fill must exceed
 ``keep_factor`` times both the fill's largest validated error and the spread of the locally
-aligned samples over the region; otherwise the measurement is kept. Where the sample's own
+aligned samples over the region; otherwise the measurement is kept. The measured points of a
+region that also holds missing points (the flanks of a gap, which screening often doubts
+because of the gap beside them or a correspondence slid along it) are judged the same way:
+kept unless the fill is reliably far from them, and then only the missing points are filled,
+by the same kind of fill rebuilt to meet them. Where the sample's own
 rim fits the aligned group much worse than the validation samples' rims do, its
 correspondence there is doubtful: the region's measured points are then kept, only its missing
-points are filled smoothly, and if there are any the sample is reported as not reliably
-restored (a region that is only kept as measured restores nothing that could be wrong). A
-repair that
-would make a simple 2D outline self-intersect is refused (the next best fill is tried, and a
-corrupted region is then kept). A region that no other sample of the group holds as a trusted
+points are filled smoothly, and the sample is reported as not reliably restored unless they
+form a spot no wider than half the rim width (a smooth fill there is as good as any; a region
+that is only kept as measured restores nothing that could be wrong). A repair that would make
+a 2D outline self-intersect is refused (the next best fill is tried; a corrupted region is
+then kept, a missing one bridged smoothly and, unless it is such a spot, the sample reported
+as not reliably restored); the outline whose simplicity counts is the sample's with its
+missing points bridged smoothly. A region that no other sample of the group holds as a trusted
 measurement (nothing to validate a fill on) gets the smooth fill: the group's estimate there is
 a guess, and a guess is not exported as a restoration. The validated error is reported: a
 sample whose missing part the group predicts no better than a smooth fill, or could not be
@@ -145,7 +151,8 @@ class SampleRepair:
     reliable : bool
         False when a missing region's best group-based fill validated no better than a smooth
         fill or could not be validated, or when missing points were filled smoothly because the
-        sample's rim around them was doubtful.
+        sample's rim around them was doubtful or no fill kept a 2D outline simple (unless they
+        form a spot no wider than half the rim width).
     predicted_error : float
         Largest validated error over the repaired regions (units of the points; 0 if none).
     """
@@ -318,7 +325,13 @@ def repair_samples(
         method = np.zeros(m, dtype=np.int64)
         repairs = []
         doubtful = False
-        simple = P.shape[2] == 2 and is_simple_polygon(P[j])
+        if P.shape[2] == 2 and not observed[j].all():
+            # the outline to keep simple: missing points bridged smoothly until repaired (the
+            # substituted values of a gap say nothing)
+            points = np.where(
+                observed[j][:, None], points, harmonic_extension(points, observed[j], graph)
+            )
+        simple = P.shape[2] == 2 and is_simple_polygon(points)
         for r, (region, missing, ring, _) in enumerate(plans[j]):
             if ring is None:
                 # a doubtful point or two is no region to judge: kept as measured
@@ -337,7 +350,9 @@ def repair_samples(
                 # the sample is not reliably restored.
                 lost = region[~observed[j, region]]
                 conf[region] = 0.0
-                doubtful = doubtful or bool(len(lost))  # only a fill can be unreliable
+                # only a fill can be unreliable, and a smooth fill of a spot no wider than
+                # half the rim width is as good as a fill gets there
+                doubtful = doubtful or _diameter(lost, distances) > ring_width / 2
                 if len(lost):
                     known = np.ones(m, bool)
                     known[lost] = False
@@ -367,8 +382,30 @@ def repair_samples(
                 repairs.append(RegionRepair(region, False, "kept", errors, worst, deviation))
                 conf[region] = 0.0
                 continue
-            chosen = chosen or (order[0] if order else "smooth")
-            points[region] = candidates[chosen][region]
+            if chosen is None:
+                # no fill keeps the outline simple: bridged smoothly, and unless it is a
+                # small spot the sample is not reliably restored
+                chosen = "smooth"
+                lost = region[~observed[j, region]]
+                doubtful = doubtful or _diameter(lost, distances) > ring_width / 2
+            fill = candidates[chosen]
+            held = region[observed[j, region]] if missing else region[:0]
+            if len(held):
+                # The measured points the screening doubted beside a missing part (its flanks,
+                # off because of the gap next to them or of a slid correspondence) are judged
+                # like a corruption: kept unless the fill is reliably far from them, and the
+                # missing points are then filled to meet them.
+                deviation = float(np.linalg.norm(fill[held] - P[j, held], axis=1).mean())
+                if not deviation > keep_factor * max(worst.get(chosen, np.inf), spread):
+                    lost = region[~observed[j, region]]
+                    kept = _fill_missing(
+                        P, A, trusted, j, lost, held, chosen, graph, (distances, ring_width)
+                    )
+                    if not simple or is_simple_polygon(np.where(_rows(m, lost), kept, points)):
+                        repairs.append(RegionRepair(held, False, "kept", errors, worst, deviation))
+                        conf[held] = 0.0
+                        region, fill = lost, kept
+            points[region] = fill[region]
             conf[region] = 1.0
             method[region] = 1 + FILLS.index(chosen)
             repairs.append(RegionRepair(region, missing, chosen, errors, worst, deviation))
@@ -382,6 +419,44 @@ def repair_samples(
         predicted = max((r.error for r in repairs if np.isfinite(r.error)), default=0.0)
         out[int(j)] = SampleRepair(points, conf, method, repairs, reliable, predicted)
     return out
+
+
+def _rows(m: int, idx: np.ndarray) -> np.ndarray:
+    """(m, 1) boolean column, True at ``idx``."""
+    out = np.zeros((m, 1), bool)
+    out[idx] = True
+    return out
+
+
+def _diameter(points, distances, largest: int = 200) -> float:
+    """Largest template distance between two of ``points`` (0 for one point).
+
+    inf when two of them are beyond the reach of ``distances`` or there are more than
+    ``largest`` points (no small spot).
+    """
+    k = len(points)
+    if k > largest:
+        return float("inf")
+    sub = distances[points][:, points].toarray()
+    off = ~np.eye(k, dtype=bool)
+    if k > 1 and not (sub[off] > 0).all():
+        return float("inf")
+    return float(sub.max()) if k > 1 else 0.0
+
+
+def _fill_missing(P, A, trusted, j, lost, held, fill, graph, dist) -> np.ndarray:
+    """Sample j's points with only ``lost`` filled by ``fill``, the ``held`` points kept.
+
+    The fill is rebuilt (:func:`_candidates`) with the held points as part of the sample's
+    trusted measurement, so that it meets them; a local fill that cannot be rebuilt falls
+    back to the smooth one.
+    """
+    trusted = trusted.copy()
+    trusted[j, held] = True
+    distances, width = dist
+    ring = _ring(lost, trusted[j], distances, width)
+    candidates = _candidates(P, A, trusted, j, lost, ring, graph)[0]
+    return candidates.get(fill, candidates["smooth"])
 
 
 def _validators(trusted, j, region, ring, n_val, rng) -> list[int]:
