@@ -344,15 +344,15 @@ def repair_samples(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
                 key=errors.get,
             ) or ["smooth"]  # nothing to validate a group fill on: no invention
+            lost = region[~observed[j, region]]
             if np.isfinite(ring_typical) and not ring_error <= ring_factor * ring_typical:
                 # This sample's correspondence around the region is doubtful: its measured
                 # points are kept, its missing ones filled smoothly from everything else, and
                 # the sample is not reliably restored.
-                lost = region[~observed[j, region]]
                 conf[region] = 0.0
                 # only a fill can be unreliable, and a smooth fill of a spot no wider than
                 # half the rim width is as good as a fill gets there
-                doubtful = doubtful or _diameter(lost, distances) > ring_width / 2
+                doubtful = doubtful or not _is_spot(lost, distances, ring_width)
                 if len(lost):
                     known = np.ones(m, bool)
                     known[lost] = False
@@ -372,11 +372,12 @@ def repair_samples(
                     break
             deviation = float("nan")
             if chosen is not None and not missing:
-                fill = candidates[chosen][region]
-                deviation = float(np.linalg.norm(fill - P[j, region], axis=1).mean())
                 # replaced only when the group agrees on what belongs there and the
                 # measurement is far from it
-                if not deviation > keep_factor * max(worst.get(chosen, np.inf), spread):
+                deviation, far = _far_from(
+                    candidates[chosen][region], P[j, region], keep_factor, worst, chosen, spread
+                )
+                if not far:
                     chosen = None
             if chosen is None and not missing:
                 repairs.append(RegionRepair(region, False, "kept", errors, worst, deviation))
@@ -386,22 +387,24 @@ def repair_samples(
                 # no fill keeps the outline simple: bridged smoothly, and unless it is a
                 # small spot the sample is not reliably restored
                 chosen = "smooth"
-                lost = region[~observed[j, region]]
-                doubtful = doubtful or _diameter(lost, distances) > ring_width / 2
+                doubtful = doubtful or not _is_spot(lost, distances, ring_width)
             fill = candidates[chosen]
-            held = region[observed[j, region]] if missing else region[:0]
-            if len(held):
+            held = region[observed[j, region]]
+            if missing and len(held):
                 # The measured points the screening doubted beside a missing part (its flanks,
                 # off because of the gap next to them or of a slid correspondence) are judged
                 # like a corruption: kept unless the fill is reliably far from them, and the
                 # missing points are then filled to meet them.
-                deviation = float(np.linalg.norm(fill[held] - P[j, held], axis=1).mean())
-                if not deviation > keep_factor * max(worst.get(chosen, np.inf), spread):
-                    lost = region[~observed[j, region]]
+                deviation, far = _far_from(
+                    fill[held], P[j, held], keep_factor, worst, chosen, spread
+                )
+                if not far:
                     kept = _fill_missing(
-                        P, A, trusted, j, lost, held, chosen, graph, (distances, ring_width)
+                        P, A, trusted, j, lost, held, chosen, graph, distances, ring_width
                     )
-                    if not simple or is_simple_polygon(np.where(_rows(m, lost), kept, points)):
+                    trial = points.copy()
+                    trial[lost] = kept[lost]
+                    if not simple or is_simple_polygon(trial):
                         repairs.append(RegionRepair(held, False, "kept", errors, worst, deviation))
                         conf[held] = 0.0
                         region, fill = lost, kept
@@ -421,30 +424,32 @@ def repair_samples(
     return out
 
 
-def _rows(m: int, idx: np.ndarray) -> np.ndarray:
-    """(m, 1) boolean column, True at ``idx``."""
-    out = np.zeros((m, 1), bool)
-    out[idx] = True
-    return out
+def _far_from(fill, measured, keep_factor, worst, chosen, spread) -> tuple[float, bool]:
+    """Mean distance of a fill from the measurement, and whether it is reliably far.
+
+    Reliably far: more than ``keep_factor`` times both the fill's largest validated error
+    (``worst[chosen]``, inf if it has none) and the spread of the locally aligned samples.
+    """
+    deviation = float(np.linalg.norm(fill - measured, axis=1).mean())
+    return deviation, deviation > keep_factor * max(worst.get(chosen, np.inf), spread)
 
 
-def _diameter(points, distances, largest: int = 200) -> float:
-    """Largest template distance between two of ``points`` (0 for one point).
+def _is_spot(points, distances, width, largest: int = 200) -> bool:
+    """No two of ``points`` farther apart on the template than half ``width`` (True if empty).
 
-    inf when two of them are beyond the reach of ``distances`` or there are more than
-    ``largest`` points (no small spot).
+    False when two of them are beyond the reach of ``distances`` or there are more than
+    ``largest`` points.
     """
     k = len(points)
     if k > largest:
-        return float("inf")
+        return False
+    if k < 2:
+        return True
     sub = distances[points][:, points].toarray()
-    off = ~np.eye(k, dtype=bool)
-    if k > 1 and not (sub[off] > 0).all():
-        return float("inf")
-    return float(sub.max()) if k > 1 else 0.0
+    return bool((sub[~np.eye(k, dtype=bool)] > 0).all() and sub.max() <= width / 2)
 
 
-def _fill_missing(P, A, trusted, j, lost, held, fill, graph, dist) -> np.ndarray:
+def _fill_missing(P, A, trusted, j, lost, held, fill, graph, distances, width) -> np.ndarray:
     """Sample j's points with only ``lost`` filled by ``fill``, the ``held`` points kept.
 
     The fill is rebuilt (:func:`_candidates`) with the held points as part of the sample's
@@ -453,7 +458,6 @@ def _fill_missing(P, A, trusted, j, lost, held, fill, graph, dist) -> np.ndarray
     """
     trusted = trusted.copy()
     trusted[j, held] = True
-    distances, width = dist
     ring = _ring(lost, trusted[j], distances, width)
     candidates = _candidates(P, A, trusted, j, lost, ring, graph)[0]
     return candidates.get(fill, candidates["smooth"])
