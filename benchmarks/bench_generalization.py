@@ -399,8 +399,8 @@ def run_group(
     (``--forcerun RULE --rerun-triggers mtime``), so a change to the group stages is scored
     without rerunning the per-sample correspondence.
     """
-    config = {"samples": str((gdir / "samples.tsv").resolve()), **extra}
-    if not rerun_from:
+    if not rerun_from:  # a rerun keeps the config the kept outputs were made with
+        config = {"samples": str((gdir / "samples.tsv").resolve()), **extra}
         (gdir / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     snakemake = Path(sys.executable).parent / "snakemake"
     cmd = [str(snakemake), "--snakefile", str(workflow / "Snakefile"), "--directory", str(gdir)]
@@ -429,11 +429,7 @@ def run_group(
             rc = "timeout"
     run = {"rc": rc, "seconds": time.perf_counter() - start, "command": " ".join(cmd)}
     if rerun_from:
-        previous = (
-            json.loads((gdir / "run.json").read_text()) if (gdir / "run.json").exists() else {}
-        )
         run["rerun_from"] = rerun_from
-        run["seconds_before"] = previous.get("seconds")
     if rc != 0:
         text = (gdir / "snakemake.log").read_text(errors="replace")
         run["error"] = f"timeout after {timeout:.0f} s" if rc == "timeout" else error_lines(text)
@@ -901,6 +897,8 @@ def main(argv=None) -> None:
     if args.list:
         print("\n".join(f"{g.name}\t{g.data}\t{len(g.samples)}" for g in groups))
         return
+    if args.rerun_from and args.sets:
+        parser.error("--set cannot change the config of kept outputs (--rerun-from)")
     extra = parse_sets(args.sets)
     start = time.perf_counter()
     all_rows, runs, notes = [], {}, {}
@@ -911,12 +909,9 @@ def main(argv=None) -> None:
             if run["rc"] != 0 and run["rc"] != "timeout":
                 run["error"] = error_lines((gdir / "snakemake.log").read_text(errors="replace"))
             notes[group.name] = []
-        elif args.rerun_from:
-            notes[group.name] = []
-            run = run_group(gdir, workflow, args.cores, extra, args.timeout, args.rerun_from)
         else:
-            notes[group.name] = prepare(group, gdir, args.seed)
-            run = run_group(gdir, workflow, args.cores, extra, args.timeout)
+            notes[group.name] = [] if args.rerun_from else prepare(group, gdir, args.seed)
+            run = run_group(gdir, workflow, args.cores, extra, args.timeout, args.rerun_from)
         runs[group.name] = run
         try:
             rows = evaluate(group, gdir, run)
