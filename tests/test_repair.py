@@ -336,3 +336,60 @@ def test_a_gap_fill_that_would_cross_the_outline_is_refused(rng):
     assert fills and fills[0] != "group", fills
     assert is_simple_polygon(out.points)
     assert np.linalg.norm(out.points[gap] - truth[0, gap], axis=1).mean() < 0.05
+
+
+def test_a_bite_with_slid_partners_around_it_is_grown_to_a_rim_that_fits(rng):
+    """A bite taken out of an outline (its core screened corrupt) whose partners slid along
+    the outline beside it: the rim next to the core does not fit the group, so the old rule
+    kept the bite as measured. Grown over the slid partners, the region's rim fits and the
+    bite is replaced; the slid points are on the true outline and stay close to it."""
+    n, m = 12, 200
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    truth = []
+    for _ in range(n):
+        wobble = 0.02 * np.sin(3 * t + rng.uniform(0, 6))
+        r = rng.uniform(0.9, 1.1) * (1 + wobble)
+        truth.append(np.column_stack([r * np.cos(t), r * np.sin(t)]) + rng.normal(0, 0.05, 2))
+    truth = np.stack(truth)
+    P = truth.copy()
+    centre, core = 100, np.arange(92, 109)
+    # the bite: a notch 0.3 deep at its centre
+    depth = 0.3 * np.cos((core - centre) / 9 * np.pi / 2)
+    c0 = truth[0].mean(axis=0)
+    P[0, core] = c0 + (truth[0, core] - c0) * (1 - depth)[:, None]
+    # its partners slid towards the bite along the true outline, 12 points on either side
+    for band, sign in ((np.arange(80, 92), 1), (np.arange(109, 121), -1)):
+        slide = sign * (6 - np.abs(band - band.mean()) / 2).clip(1)
+        P[0, band] = truth[0, np.round(band + slide).astype(int)]
+    confidence = np.zeros((n, m))
+    confidence[0, core] = 1.0
+    observed = np.ones((n, m), bool)
+    mean_shape = truth.mean(axis=0)
+
+    def repair(**options):
+        return repair_samples(
+            P,
+            mean_of_trusted(P, observed & (confidence < 0.5)),
+            observed,
+            confidence,
+            [0, 1],
+            graph=neighbour_graph(mean_shape, ordered=True),
+            distances=template_distances(mean_shape, ordered=True, radius=0.25),
+            restore=mean_of_trusted,
+            ring_width=0.25,
+            seed=0,
+            **options,
+        )
+
+    out = repair()
+    before = np.linalg.norm(P[0, core] - truth[0, core], axis=1).mean()
+    after = np.linalg.norm(out[0].points[core] - truth[0, core], axis=1).mean()
+    assert after < 0.3 * before, (after, before)
+    replaced = np.flatnonzero(out[0].method > 0)
+    assert set(core) <= set(replaced) and len(replaced) < 80  # grown, but only locally
+    far = np.setdiff1d(np.arange(m), np.arange(70, 131))
+    assert np.array_equal(out[0].points[far], P[0, far])
+    assert out[1].regions == [] and np.array_equal(out[1].points, P[1])
+    # a grown region needs grown_factor times the evidence: asked for far more, it is kept
+    strict = repair(grown_factor=100.0)[0]
+    assert np.array_equal(strict.points, P[0]) and not strict.method.any()

@@ -31,11 +31,15 @@ aligned samples over the region; otherwise the measurement is kept. The measured
 region that also holds missing points (the flanks of a gap, which screening often doubts
 because of the gap beside them or a correspondence slid along it) are judged the same way:
 kept unless the fill is reliably far from them, and then only the missing points are filled,
-by the same kind of fill rebuilt to meet them. Where the sample's own
-rim fits the aligned group much worse than the validation samples' rims do, its
-correspondence there is doubtful: the region's measured points are then kept, only its missing
-points are filled smoothly, and the sample is reported as not reliably restored unless they
-form a spot no wider than half the rim width (a smooth fill there is as good as any; a region
+by the same kind of fill rebuilt to meet them. A corrupted region whose rim fits the
+aligned group much worse than the validation samples' rims do (around a bite, screening finds
+the change in pieces and the partners beside it have slid along the outline) is first grown
+over its rim until the rim fits, within limits (:func:`_grown`); a region so grown reaches
+beyond what screening found, and is replaced only on ``grown_factor`` times the evidence.
+Where the sample's own rim still fits the aligned group much worse than the validation
+samples' rims do, its correspondence there is doubtful: the region's measured points are
+then kept, only its missing points are filled smoothly, and the sample is reported as not
+reliably restored unless they form a spot no wider than half the rim width (a smooth fill there is as good as any; a region
 that is only kept as measured restores nothing that could be wrong). A repair that would make
 a 2D outline self-intersect is refused (the next best fill is tried; a corrupted region is
 then kept, a missing one bridged smoothly and, unless it is such a spot, the sample reported
@@ -244,6 +248,7 @@ def repair_samples(
     n_validation: int = 5,
     keep_factor: float = 2.0,
     ring_factor: float = 2.0,
+    grown_factor: float = 2.0,
     min_region: int = 3,
     seed: int = 0,
 ) -> dict[int, SampleRepair]:
@@ -278,6 +283,10 @@ def repair_samples(
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
+    grown_factor : float
+        A corrupted region grown over a doubtful rim (:func:`_grown`) is replaced only when
+        its deviation exceeds ``grown_factor * keep_factor`` times the fill's largest
+        validated error and the local spread: it reaches beyond what screening found.
     min_region : int
         Corrupted (not missing) regions of fewer points are kept as measured without
         validation.
@@ -293,15 +302,30 @@ def repair_samples(
     targets = [int(j) for j in targets]
     # every region of every target, with its rim and the samples that validate its fills
     # (drawn in this order, so the choice does not depend on how the validation is batched)
-    plans = {}
+    plans, own = {}, {}
     for j in targets:
         plans[j] = []
-        for region in _regions(~trusted[j], graph):
+        # sample j's trusted points less those its corrupted regions grew over (a rim of
+        # partners slid along the outline beside a bite)
+        own[j] = ~_grown(
+            P,
+            trusted,
+            observed,
+            j,
+            graph,
+            distances,
+            ring_width,
+            ring_factor,
+            n_validation,
+            min_region,
+            np.random.default_rng([seed, j]),
+        )
+        for region in _regions(~own[j], graph):
             missing = bool((~observed[j, region]).any())
             if not missing and len(region) < min_region:
                 plans[j].append((region, missing, None, []))
                 continue
-            ring = _ring(region, trusted[j], distances, ring_width)
+            ring = _ring(region, own[j], distances, ring_width)
             validators = _validators(trusted, j, region, ring, n_validation, rng)
             plans[j].append((region, missing, ring, validators))
     checks = [(j, r, v) for j in targets for r, plan in enumerate(plans[j]) for v in plan[3]]
@@ -320,8 +344,10 @@ def repair_samples(
         held_out.setdefault((j, r), []).append(score)
     out = {}
     for j in targets:
+        mine = trusted.copy()  # the group's trust with sample j's own
+        mine[j] = own[j]
         points = P[j].copy()
-        conf = np.where(trusted[j], np.minimum(confidence[j], 0.49), 1.0)
+        conf = np.where(own[j], np.minimum(confidence[j], 0.49), 1.0)
         method = np.zeros(m, dtype=np.int64)
         repairs = []
         doubtful = False
@@ -339,7 +365,7 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             errors, worst, ring_typical = _summarise(held_out.get((j, r), []))
-            candidates, spread, ring_error = _candidates(P, A, trusted, j, region, ring, graph)
+            candidates, spread, ring_error = _candidates(P, A, mine, j, region, ring, graph)
             order = sorted(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
                 key=errors.get,
@@ -374,8 +400,14 @@ def repair_samples(
             if chosen is not None and not missing:
                 # replaced only when the group agrees on what belongs there and the
                 # measurement is far from it
+                grown = bool(trusted[j, region].any())  # grown over trusted points
                 deviation, far = _far_from(
-                    candidates[chosen][region], P[j, region], keep_factor, worst, chosen, spread
+                    candidates[chosen][region],
+                    P[j, region],
+                    keep_factor * (grown_factor if grown else 1.0),
+                    worst,
+                    chosen,
+                    spread,
                 )
                 if not far:
                     chosen = None
@@ -400,7 +432,7 @@ def repair_samples(
                 )
                 if not far:
                     kept = _fill_missing(
-                        P, A, trusted, j, lost, held, chosen, graph, distances, ring_width
+                        P, A, mine, j, lost, held, chosen, graph, distances, ring_width
                     )
                     trial = points.copy()
                     trial[lost] = kept[lost]
@@ -461,6 +493,77 @@ def _fill_missing(P, A, trusted, j, lost, held, fill, graph, distances, width) -
     ring = _ring(lost, trusted[j], distances, width)
     candidates = _candidates(P, A, trusted, j, lost, ring, graph)[0]
     return candidates.get(fill, candidates["smooth"])
+
+
+def _grown(
+    P,
+    trusted,
+    observed,
+    j,
+    graph,
+    distances,
+    width,
+    ring_factor,
+    n_val,
+    min_region,
+    rng,
+    steps: int = 4,
+    largest: float = 0.25,
+) -> np.ndarray:
+    """Sample j's damaged points, each corrupted region grown until its rim fits.
+
+    Around a bite, screening finds the outline's change in pieces, and the partners beside it
+    have slid along the outline: the rim of a piece fits the locally aligned group more than
+    ``ring_factor`` times worse than the validation samples' rims do (:func:`_ring_typical`),
+    and the piece would be kept as measured. Such a region is dilated by half ``width`` on
+    the template, up to ``steps`` times, while the region it then forms (pieces that meet
+    merge) holds no missing point and at most ``largest`` of the points.
+
+    Returns
+    -------
+    (M,) bool array
+        True where sample j is damaged: its untrusted points and those its regions grew over.
+    """
+    m = trusted.shape[1]
+    damaged = ~trusted[j]
+    for _ in range(steps):
+        grow = np.zeros(m, bool)
+        mine = trusted.copy()
+        mine[j] = ~damaged
+        for region in _regions(damaged, graph):
+            if len(region) < min_region or not observed[j, region].all():
+                continue
+            ring = _ring(region, mine[j], distances, width)
+            local = _local_fill(P, mine, j, region, ring)
+            typical = _ring_typical(P, trusted, j, region, ring, distances, width, n_val, rng)
+            if local is None or not local[2] > ring_factor * typical:  # fits, or no telling
+                continue
+            reach = dijkstra(
+                distances, directed=False, indices=region, limit=width / 2, min_only=True
+            )
+            wider = np.isfinite(reach)
+            merged = next(r for r in _regions(damaged | wider, graph) if region[0] in r)
+            if len(merged) <= largest * m and observed[j, merged].all():
+                grow |= wider
+        if not (grow & ~damaged).any():
+            break
+        damaged |= grow
+    return damaged
+
+
+def _ring_typical(P, trusted, j, region, ring, distances, width, n_val, rng) -> float:
+    """Median ring residual of up to ``n_val`` validation samples with the region hidden.
+
+    NaN when no sample validates the region.
+    """
+    errors = []
+    for v in _validators(trusted, j, region, ring, n_val, rng):
+        hidden = trusted.copy()
+        hidden[v, region] = False
+        local = _local_fill(P, hidden, v, region, _ring(region, hidden[v], distances, width))
+        if local is not None:
+            errors.append(local[2])
+    return float(np.median(errors)) if errors else float("nan")
 
 
 def _validators(trusted, j, region, ring, n_val, rng) -> list[int]:
