@@ -39,8 +39,9 @@ beyond what screening found, and is replaced only on ``grown_factor`` times the 
 Where the sample's own rim still fits the aligned group much worse than the validation
 samples' rims do, its correspondence there is doubtful: the region's measured points are
 then kept, only its missing points are filled smoothly, and the sample is reported as not
-reliably restored unless they form a spot no wider than half the rim width (a smooth fill there is as good as any; a region
-that is only kept as measured restores nothing that could be wrong). A repair that would make
+reliably restored unless they form a spot no wider than half the rim width (a smooth fill
+there is as good as any; a region that is only kept as measured restores nothing that could
+be wrong). A repair that would make
 a 2D outline self-intersect is refused (the next best fill is tried; a corrupted region is
 then kept, a missing one bridged smoothly and, unless it is such a spot, the sample reported
 as not reliably restored); the outline whose simplicity counts is the sample's with its
