@@ -41,15 +41,15 @@ samples' rims do, its correspondence there is doubtful: the region's measured po
 then kept, only its missing points are filled smoothly, and the sample is reported as not
 reliably restored unless they form a spot no wider than half the rim width (a smooth fill
 there is as good as any; a region that is only kept as measured restores nothing that could
-be wrong). A repair that would make
-a 2D outline self-intersect is refused (the next best fill is tried; a corrupted region is
-then kept, a missing one bridged smoothly and, unless it is such a spot, the sample reported
-as not reliably restored); the outline whose simplicity counts is the sample's with its
-missing points bridged smoothly. A region that no other sample of the group holds as a trusted
-measurement (nothing to validate a fill on) gets the smooth fill: the group's estimate there is
-a guess, and a guess is not exported as a restoration. The validated error is reported: a
-sample whose missing part the group predicts no better than a smooth fill, or could not be
-validated on, is flagged as not reliably restored.
+be wrong). A repair that would make a 2D outline self-intersect is refused (the next best fill
+is tried; a corrupted region is then kept, a missing one bridged smoothly and, unless it is
+such a spot, the sample reported as not reliably restored); the outline whose simplicity
+counts is the sample's with its missing points bridged smoothly. A region that no other
+sample of the group holds as a trusted measurement (nothing to validate a fill on) gets the
+smooth fill: the group's estimate there is a guess, and a guess is not exported as a
+restoration. The validated error is reported: a sample whose missing part the group predicts
+no better than a smooth fill, or could not be validated on, is flagged as not reliably
+restored.
 """
 
 from __future__ import annotations
