@@ -153,7 +153,8 @@ def template_record(wildcards):
     template is known. Were the path a plain input, every align and match job would be
     planned before the `choose_template` checkpoint ran and stay planned after it, so adding a
     scan would rerun every correspondence even when the consensus keeps its template. Only
-    waits for the checkpoint (no read of its table: this runs for every job at DAG build)."""
+    waits for the checkpoint (no read of its table: this runs for every job at DAG build).
+    """
     if not SHEET.template:
         checkpoints.choose_template.get()
     return "results/template/template.npz"
@@ -386,8 +387,11 @@ def mem_align(wildcards, attempt):
 
 
 def mem_match(wildcards, attempt):
-    """CPD's max_points x sample_max kernel (float64) twice over, and the template."""
-    kernel = 8 * config["match"]["max_points"] * config["resolution"]["sample_max"]
+    """CPD's (max_points, max_points) kernel G and its E-step matrix P (float64), and the
+    template (measured: 282 MB peak at the default 4000 on the faces clouds).
+    """
+    fit = config["match"]["max_points"]
+    kernel = 8 * fit * min(fit, config["resolution"]["sample_max"])
     return int(
         (BASE_MB + 2 * kernel / 2**20 + 0.02 * template_points("high")) * attempt
     )

@@ -192,8 +192,13 @@ properties:
       max_points:
         type: integer
         minimum: 10
-        description: Points of template and sample used to fit the deformation (seeded subsample).
-        default: 1500
+        description: >-
+          Points of template and sample used to fit the deformation (seeded farthest-point
+          subsample). More points fit finer: on the noisy face clouds the matched points lie
+          1.6 % of the RMS radius from their true homologues at 4000, 2.3 % at 1500
+          (benchmarks/RESULTS_generalization.md); the E-step is sparse once the GMM is narrow,
+          so 4000 costs about what 1500 did before.
+        default: 4000
   restore:
     type: object
     description: Masked Robust PCA restoration (Eq. 15, Algorithm 2).

@@ -90,6 +90,35 @@ def test_cpd_is_deterministic_and_low_rank_matches_full_solve(face):
     np.testing.assert_allclose(a(src), full(src), atol=1e-6)
 
 
+def test_cpd_sparse_e_step_gives_the_dense_fit_and_is_used_once_the_gmm_is_narrow(
+    face, monkeypatch
+):
+    import intrashape.deform.cpd as cpd
+
+    v, _ = face
+    rng = np.random.default_rng(2)
+    tgt = warp3(v)[rng.permutation(len(v))] + rng.normal(scale=0.005, size=v.shape)
+    calls = {"sparse": 0, "dense": 0}
+    for name in calls:
+        step = getattr(cpd, f"_{name}_e_step")
+
+        def counted(*args, _step=step, _name=name):
+            calls[_name] += 1
+            return _step(*args)
+
+        monkeypatch.setattr(cpd, f"_{name}_e_step", counted)
+    fits = {}
+    for fraction in (-1.0, cpd.SPARSE_FRACTION):  # never sparse; the shipped rule
+        monkeypatch.setattr(cpd, "SPARSE_FRACTION", fraction)
+        fits[fraction] = fit_cpd(v, tgt, max_points=1200, sigma2=0.05, seed=1)
+    dense, shipped = fits[-1.0], fits[cpd.SPARSE_FRACTION]
+    # the shipped fit started dense (sigma2 0.05 is wide) and went sparse as the GMM narrowed
+    assert calls["dense"] > dense.iterations and calls["sparse"] >= dense.iterations // 2
+    assert shipped.iterations == dense.iterations
+    assert np.isclose(shipped.details["sigma2"], dense.details["sigma2"], rtol=1e-6)
+    np.testing.assert_allclose(shipped(v), dense(v), atol=1e-7)
+
+
 def test_cpd_outlier_weight_handles_cut_target(face):
     v, _ = face
     tgt = warp3(v)

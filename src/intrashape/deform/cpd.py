@@ -9,7 +9,8 @@ non-rigid registration used for comparison (Sec. 5.1).
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, sparse
+from scipy.spatial import cKDTree
 
 from intrashape.deform.base import (
     CHUNK,
@@ -27,6 +28,13 @@ __all__ = ["CPD", "fit_cpd", "gaussian_kernel", "sqdist"]
 
 #: Bytes allowed for one (M, N) float64 matrix of the CPD E-step (P and its temporaries).
 CPD_MEMORY_LIMIT = 300 * 1024**2
+#: Pairs farther apart than this many standard deviations ``sqrt(sigma2)`` are left out of the
+#: E-step: their Gaussian weight is below ``exp(-CUTOFF_SIGMAS^2 / 2)`` (1.5e-8) of a
+#: coincident pair's.
+CUTOFF_SIGMAS = 6.0
+#: The E-step is computed on the pairs within the cutoff (a sparse P) once they are expected
+#: to be at most this fraction of all M x N pairs; before that, dense.
+SPARSE_FRACTION = 0.1
 
 
 def sqdist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -121,8 +129,11 @@ def fit_cpd(
         Convergence threshold on the relative change of the negative log-likelihood.
     max_points : int
         Both point sets are subsampled (seeded, see ``subsample``) to at most this many points
-        for the fit; the E-step matrix P is (M_fit, N_fit) float64, so
-        ``max_points=2000`` needs about 32 MB per copy.
+        for the fit. The kernel G is (M_fit, M_fit) float64 and, while the GMM is wide, the
+        E-step matrix P (M_fit, N_fit) too: ``max_points=4000`` needs about 128 MB per copy.
+        Once the pairs within ``CUTOFF_SIGMAS`` standard deviations are at most
+        ``SPARSE_FRACTION`` of all, the E-step runs on those pairs only (a KD-tree query):
+        same posteriors to within 1.5e-8 of the largest weight, a fraction of the work.
     subsample : {"fps", "random"}
         How the fit subsets are drawn: farthest-point sampling from a seeded start (default;
         near-uniform density on the surface) or uniform random choice. CPD matches point
@@ -154,8 +165,9 @@ def fit_cpd(
     Standard EM of Myronenko and Song (2010), Fig. 4 of their paper: ``sigma2`` is initialised to
     ``sum_mn |x_n - y_m|^2 / (dim M N)``; the E-step posterior is
     ``P_mn = exp(-|x_n - T(y_m)|^2 / 2 sigma2) / (sum_k exp(...) + c)`` with
-    ``c = (2 pi sigma2)^(dim/2) w / (1 - w) M / N``; the M-step solves
-    ``(diag(P 1) G + lam sigma2 I) W = P X - diag(P 1) Y`` and updates ``sigma2``.
+    ``c = (2 pi sigma2)^(dim/2) w / (1 - w) M / N`` (pairs farther apart than
+    ``CUTOFF_SIGMAS * sqrt(sigma2)`` contribute nothing once the E-step is sparse); the
+    M-step solves ``(diag(P 1) G + lam sigma2 I) W = P X - diag(P 1) Y`` and updates ``sigma2``.
     This is the deformation ``F_{S_T -> S_i}`` of Alg. 1 (Sec. 3.2.2) and the non-rigid
     registration used for comparison (Sec. 5.1).
 
@@ -212,6 +224,7 @@ def _fit_cpd(
     wcoef = np.zeros((m, dim))
     ty = y.copy()
     xx = np.einsum("ij,ij->i", x, x)
+    x_tree = cKDTree(x)
     sigma2 = float((n * np.sum(y * y) + m * np.sum(xx) - 2.0 * x.sum(0) @ y.sum(0)) / (dim * m * n))
     if sigma2_init is not None:
         sigma2 = check_positive(sigma2_init, "sigma2")
@@ -223,18 +236,14 @@ def _fit_cpd(
     message = f"not converged after {max_iter} EM iterations"
     iteration = 0
     for iteration in range(1, int(max_iter) + 1):
-        # E-step: P (m, n), computed in place to keep one (m, n) buffer.
-        p = sqdist(ty, x)
-        p *= -1.0 / (2.0 * sigma2)
-        np.exp(p, out=p)
         c = (2.0 * np.pi * sigma2) ** (dim / 2.0) * w / (1.0 - w) * m / n
-        den = p.sum(axis=0) + c
-        den = np.maximum(den, np.finfo(float).tiny)
-        p /= den[None, :]
-        p1 = p.sum(axis=1)
-        pt1 = p.sum(axis=0)
-        px = p @ x
-        del p
+        radius = CUTOFF_SIGMAS * np.sqrt(sigma2)
+        probe = ty[:: max(1, m // 64)]
+        near = x_tree.query_ball_point(probe, radius, return_length=True)
+        if near.mean() <= SPARSE_FRACTION * n:
+            p1, pt1, px, den = _sparse_e_step(ty, x, x_tree, radius, sigma2, c)
+        else:
+            p1, pt1, px, den = _dense_e_step(ty, x, sigma2, c)
         n_p = float(p1.sum())
         if not n_p > 1e-12:
             message = f"EM collapsed at iteration {iteration}: no target point is explained"
@@ -304,6 +313,28 @@ def _fit_cpd(
             "rank": int(len(evals)) if low_rank else m,
         },
     )
+
+
+def _dense_e_step(ty, x, sigma2, c):
+    """E-step on all pairs: ``P 1``, ``P^T 1``, ``P X`` and the denominators (n,)."""
+    p = sqdist(ty, x)  # (m, n), computed in place to keep one buffer
+    p *= -1.0 / (2.0 * sigma2)
+    np.exp(p, out=p)
+    den = np.maximum(p.sum(axis=0) + c, np.finfo(float).tiny)
+    p /= den[None, :]
+    return p.sum(axis=1), p.sum(axis=0), p @ x, den
+
+
+def _sparse_e_step(ty, x, x_tree, radius, sigma2, c):
+    """E-step on the pairs closer than ``radius`` (the others' weights are below round-off)."""
+    m, n = len(ty), len(x)
+    pairs = cKDTree(ty).sparse_distance_matrix(x_tree, radius, output_type="ndarray")
+    i, j = pairs["i"], pairs["j"]
+    val = np.exp(pairs["v"] ** 2 * (-1.0 / (2.0 * sigma2)))
+    den = np.maximum(np.bincount(j, val, minlength=n) + c, np.finfo(float).tiny)
+    val /= den[j]
+    p = sparse.csr_matrix((val, (i, j)), shape=(m, n))
+    return np.bincount(i, val, minlength=m), np.bincount(j, val, minlength=n), p @ x, den
 
 
 @register
