@@ -105,6 +105,7 @@ rule refine:
         c=config["restore"]["c"],
         tol=config["restore"]["tol"],
         max_iter=config["restore"]["max_iter"],
+        max_error=config["restore"]["max_predicted_error"],
         seed=config["seed"],
     script:
         "../scripts/refine.py"

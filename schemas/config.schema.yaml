@@ -255,6 +255,15 @@ properties:
           A sample whose match leaves more of the template null is flagged: restored from the
           rest of the group but kept out of the group's own restoration and clustering.
         default: 0.5
+      max_predicted_error:
+        type: number
+        exclusiveMinimum: 0
+        description: >-
+          A restored sample is flagged as not reliably restored (`flag_unreliable`) when one of
+          the fills it uses validated with a larger error on held-out copies of its region
+          (`predicted_error_rms`, template RMS radii): the fill is a guess of that size, however
+          much better than a smooth fill it validated (README, generalization benchmark).
+        default: 0.1
       merge:
         type: boolean
         description: Export the confidence-weighted merge of measured and restored points (Sec. 4.1.2) instead of the restoration alone.

@@ -22,6 +22,7 @@ with stage_errors(log, f"refinement of cluster {cluster}"):
         c=params.c,
         tol=params.tol,
         max_iter=params.max_iter,
+        max_error=params.max_error,
         seed=params.seed,
         log=log,
     )

@@ -85,6 +85,38 @@ def test_missing_and_corrupt_regions_are_repaired_and_a_mild_difference_kept(rng
     assert np.array_equal(again[0].points, out[0].points)
 
 
+def test_a_fill_whose_validated_error_exceeds_max_error_is_flagged_not_changed(rng):
+    """The same repair of a missing bump top, reported reliable or not by ``max_error`` alone:
+    a fill validated (on held-out copies of the region) farther from the truth than
+    ``max_error`` is a guess of that size, whatever it beat."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    centre = np.linalg.norm(grid, axis=1) < 0.35
+    observed[0, centre] = False
+    P[0, centre] = 0.0
+    options = dict(
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    A = mean_of_trusted(P, observed)
+    confidence = np.zeros(P.shape[:2])
+    loose = repair_samples(P, A, observed, confidence, [0], max_error=np.inf, **options)[0]
+    assert loose.reliable and loose.predicted_error > 0.005  # the bumps' heights vary
+    strict = repair_samples(
+        P, A, observed, confidence, [0], max_error=loose.predicted_error / 2, **options
+    )[0]
+    assert not strict.reliable
+    assert np.array_equal(strict.points, loose.points)  # a flag, not another repair
+    assert strict.predicted_error == loose.predicted_error
+    # the default (0.1 of the RMS radius) is well above this fill's error
+    default = repair_samples(P, A, observed, confidence, [0], **options)[0]
+    assert default.reliable
+
+
 def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
     grid, truth = bumpy_group(rng)
     P = truth.copy()

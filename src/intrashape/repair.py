@@ -48,7 +48,9 @@ counts is the sample's with its missing points bridged smoothly. A region that n
 sample of the group holds as a trusted measurement (nothing to validate a fill on) gets the
 smooth fill: the group's estimate there is a guess, and a guess is not exported as a
 restoration. The validated error is reported: a sample whose missing part the group predicts
-no better than a smooth fill, or could not be validated on, is flagged as not reliably
+no better than a smooth fill, or could not be validated on, or one of whose fills validated
+with an error above ``max_error`` (a tenth of the RMS radius by default: the fill is a guess
+of that size, however much better than a smooth fill it is), is flagged as not reliably
 restored.
 """
 
@@ -157,7 +159,8 @@ class SampleRepair:
         False when a missing region's best group-based fill validated no better than a smooth
         fill or could not be validated, or when missing points were filled smoothly because the
         sample's rim around them was doubtful or no fill kept a 2D outline simple (unless they
-        form a spot no wider than half the rim width).
+        form a spot no wider than half the rim width), or when ``predicted_error`` exceeds
+        ``max_error`` of :func:`repair_samples`.
     predicted_error : float
         Largest validated error over the repaired regions (units of the points; 0 if none).
     """
@@ -251,6 +254,7 @@ def repair_samples(
     ring_factor: float = 2.0,
     grown_factor: float = 2.0,
     min_region: int = 3,
+    max_error: float = 0.1,
     seed: int = 0,
 ) -> dict[int, SampleRepair]:
     """Repair the damaged regions of the ``targets`` samples of a group (see the module doc).
@@ -291,6 +295,10 @@ def repair_samples(
     min_region : int
         Corrupted (not missing) regions of fewer points are kept as measured without
         validation.
+    max_error : float
+        A sample whose largest validated error of the fills used (``predicted_error``, units
+        of the points: template RMS radii) exceeds this is not reliably restored
+        (``restore.max_predicted_error``).
     seed : int
 
     Returns
@@ -453,6 +461,7 @@ def repair_samples(
             for r in missing_regions
         )
         predicted = max((r.error for r in repairs if np.isfinite(r.error)), default=0.0)
+        reliable = reliable and predicted <= max_error
         out[int(j)] = SampleRepair(points, conf, method, repairs, reliable, predicted)
     return out
 

@@ -106,6 +106,7 @@ def refine(
     c: float | str,
     tol: float,
     max_iter: int,
+    max_error: float = 0.1,
     seed: int,
     log=LOG,
 ) -> RefinementRecord:
@@ -130,6 +131,9 @@ def refine(
         ``restore.c``; ``auto`` chooses it on the group (:func:`intrashape.restore.choose_c`).
     tol, max_iter, seed
         ``restore.tol``, ``restore.max_iter``, ``seed``.
+    max_error : float
+        ``restore.max_predicted_error``: a sample whose fills validated with a larger error
+        (template RMS radii) is not reliably restored (:func:`intrashape.repair.repair_samples`).
     log : logging.Logger
 
     Returns
@@ -207,6 +211,7 @@ def refine(
         ),
         restore=model,
         ring_width=RING_WIDTH[dim],
+        max_error=max_error,
         seed=seed,
     )
     log.info(
@@ -229,6 +234,9 @@ def refine(
             ),
             ""
             if rep.reliable
+            else f"; NOT reliably restored: a fill validated {rep.predicted_error:.3g} RMS radii "
+            f"from the truth (restore.max_predicted_error {max_error:g})"
+            if rep.predicted_error > max_error
             else "; NOT reliably restored: the group predicts the missing "
             "part no better than a smooth fill",
         )
