@@ -185,9 +185,6 @@ def matching_figure(
     )
 
 
-UNRELIABLE = "\nNOT reliably restored: the group predicts it no better than a smooth fill"
-
-
 def confidence_figure(
     restored: RestoredRecord, template: TemplateRecord, sample: str, path, *, damaged=False
 ) -> str:
@@ -197,12 +194,16 @@ def confidence_figure(
     copy (said in the title).
     """
     name = f"{sample} (damaged copy)" if damaged else sample
+    unreliable = (
+        f"\nNOT reliably restored (fills validated to {restored.predicted_error:.2g} RMS radii;"
+        " the reason is in the refine log)"
+    )
     return plot_confidence(
         restored.points,
         restored.confidence,
         path,
         faces=template.high_faces,
-        title=f"{name}: confidence of the restoration{'' if restored.reliable else UNRELIABLE}",
+        title=f"{name}: confidence of the restoration{'' if restored.reliable else unreliable}",
     )
 
 

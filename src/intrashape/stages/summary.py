@@ -34,7 +34,8 @@ def summary(
         in RMS radii of the template, ``residual`` (:func:`intrashape.restore.relative_residual`
         of the refinement), ``flagged`` (too much missing: kept out of the group's own
         restoration), ``flag_unreliable`` (the group predicts a missing part no better than a
-        smooth fill).
+        smooth fill, or a fill used validated with an error above
+        ``restore.max_predicted_error``).
 
     Raises
     ------
