@@ -25,7 +25,9 @@ Protocol, per face j (template = f18, fixed; f18 itself is also a sample):
    - wall time and peak traced memory (tracemalloc) of fit + apply + match.
 
 Methods: "none" (rigid only), "cpd" (fit_cpd defaults, standard sigma2 initialisation),
-"cpd-s0.01" (fit_cpd with initial sigma2 = 0.01, trusting the rigid pre-alignment), "mls"
+"cpd-s0.01" (fit_cpd with initial sigma2 = 0.01, trusting the rigid pre-alignment),
+"cpd-workflow" (fit_cpd with the workflow's defaults, ``match.beta, lam, w, sigma2, max_iter,
+max_points`` of ``schemas/config.schema.yaml``), "mls"
 (Eq. 9, fit_mls defaults: 150 farthest-point control points, q from CPD with sigma2 = 0.01,
 snapped, robust rejection, 5 local rigid refinements; geodesic weights), "mls-nearest"
 (Eq. 9, no CPD: q = nearest sample point of p after the rigid alignment, then 30 local rigid
@@ -47,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+import yaml
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -149,6 +152,10 @@ def run(args):
                 )
             elif method == "cpd-s0.01":
                 deformation = fit_deformation("cpd", tpl, sample, seed=args.seed, sigma2=0.01)
+            elif method == "cpd-workflow":
+                deformation = fit_deformation(
+                    "cpd", tpl, sample, seed=args.seed, **workflow_cpd_settings()
+                )
             else:
                 deformation = fit_deformation(
                     method,
@@ -235,12 +242,22 @@ def per_face(rows):
     return "\n".join(lines)
 
 
+def workflow_cpd_settings() -> dict:
+    """The workflow's CPD defaults: ``match.*`` of ``schemas/config.schema.yaml``."""
+    schema = yaml.safe_load((ROOT / "schemas" / "config.schema.yaml").read_text())
+    match = schema["properties"]["match"]["properties"]
+    return {
+        k: match[k]["default"] for k in ("beta", "lam", "w", "sigma2", "max_iter", "max_points")
+    }
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=int, default=0, help="first N faces only (0: all 12)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--methods", default="oracle,none,cpd,cpd-s0.01,mls,mls-nearest,mls-landmarks"
+        "--methods",
+        default="oracle,none,cpd,cpd-s0.01,cpd-workflow,mls,mls-nearest,mls-landmarks",
     )
     parser.add_argument("--n-sample", type=int, default=N_SAMPLE, help="surface samples per face")
     parser.add_argument("--out", type=Path, default=None, help="write a Markdown report here")
