@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-import yaml
+from bench_scale import CPD_KEYS, workflow_defaults
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -107,6 +107,7 @@ def run(args):
     tpl = tpl_norm.points
     tri = tpl_shape.faces
     methods = args.methods.split(",")
+    workflow_cpd = {k: workflow_defaults()["match"][k] for k in CPD_KEYS}
     rng = np.random.default_rng(args.seed)
     rows = []
     for name in names:
@@ -153,9 +154,7 @@ def run(args):
             elif method == "cpd-s0.01":
                 deformation = fit_deformation("cpd", tpl, sample, seed=args.seed, sigma2=0.01)
             elif method == "cpd-workflow":
-                deformation = fit_deformation(
-                    "cpd", tpl, sample, seed=args.seed, **workflow_cpd_settings()
-                )
+                deformation = fit_deformation("cpd", tpl, sample, seed=args.seed, **workflow_cpd)
             else:
                 deformation = fit_deformation(
                     method,
@@ -240,15 +239,6 @@ def per_face(rows):
             f"{x['align_rms']:.4f} |"
         )
     return "\n".join(lines)
-
-
-def workflow_cpd_settings() -> dict:
-    """The workflow's CPD defaults: ``match.*`` of ``schemas/config.schema.yaml``."""
-    schema = yaml.safe_load((ROOT / "schemas" / "config.schema.yaml").read_text())
-    match = schema["properties"]["match"]["properties"]
-    return {
-        k: match[k]["default"] for k in ("beta", "lam", "w", "sigma2", "max_iter", "max_points")
-    }
 
 
 def main():

@@ -50,7 +50,7 @@ import tracemalloc
 from pathlib import Path
 
 import numpy as np
-import yaml
+from bench_scale import workflow_defaults
 from scipy.spatial import cKDTree
 
 from intrashape.align import align_rigid
@@ -169,9 +169,8 @@ def run(args) -> tuple[list[dict], list[str]]:
         names = names[: args.shapes]
     methods = args.methods.split(",")
     rng = np.random.default_rng(args.seed)
-    schema = yaml.safe_load((ROOT / "schemas" / "config.schema.yaml").read_text())
-    match = schema["properties"]["match"]["properties"]
-    cpd_defaults = {k: match[k]["default"] for k in ("beta", "lam", "w", "sigma2")}
+    match = workflow_defaults()["match"]
+    cpd_defaults = {k: match[k] for k in ("beta", "lam", "w", "sigma2")}
     rows = []
     for name in names:
         contour = read_shape(SHAPES / f"{name}.gif").points

@@ -8,7 +8,7 @@ Protocol: template f18 (the bundled 5,355-vertex face, normalised, Eq. 8); each 
 normalised and rigidly aligned to it (``intrashape.align.align_rigid``), with Gaussian noise of
 0.5 % of the RMS radius. Vertex k of every bundled face is the same anatomical point, so the
 true partner of template vertex k is vertex k of face j. ``fit_cpd`` (the workflow's CPD
-settings: beta 2, lam 10, w 0.1, sigma2 0.01, max_iter 100) at each ``max_points``, with the
+defaults from ``schemas/config.schema.yaml`` but ``max_points``) at each ``max_points``, with the
 E-step as shipped (sparse once the GMM is narrow) and forced dense (the E-step of every pair,
 as before the sparse E-step: the baseline). Reported per setting, mean over faces:
 
@@ -32,6 +32,7 @@ from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
+from bench_scale import CPD_KEYS, workflow_defaults
 from threadpoolctl import threadpool_limits
 
 import intrashape.deform.cpd as cpd
@@ -41,7 +42,8 @@ from intrashape.normalize import normalize_points
 
 ROOT = Path(__file__).resolve().parents[1]
 FACES = ROOT / "data" / "faces"
-SETTINGS = {"beta": 2.0, "lam": 10.0, "w": 0.1, "sigma2": 0.01, "max_iter": 100}
+#: The workflow's CPD defaults, but the fit size, which the benchmark varies.
+SETTINGS = {k: workflow_defaults()["match"][k] for k in CPD_KEYS if k != "max_points"}
 NOISE = 0.005
 
 

@@ -99,7 +99,18 @@ def main():
             restore_rough(mat, c=1.0, confidence_z=(3.0, 6.0), tol=1e-7, max_iter=1000)
         elif args.mode == "refine":
             template = TemplateRecord.load(args.results / "template" / "template.npz")
-            refine(mat, rough, clusters, template, 1, c="auto", tol=1e-7, max_iter=1000, seed=0)
+            refine(
+                mat,
+                rough,
+                clusters,
+                template,
+                1,
+                c="auto",
+                tol=1e-7,
+                max_iter=1000,
+                max_error=0.1,
+                seed=0,
+            )
     print(
         f"{args.mode} k={args.k}: {size}; CPU {time.process_time() - cpu0:.1f} s, "
         f"wall {time.perf_counter() - wall0:.1f} s",

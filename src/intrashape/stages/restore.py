@@ -106,7 +106,7 @@ def refine(
     c: float | str,
     tol: float,
     max_iter: int,
-    max_error: float = 0.1,
+    max_error: float,
     seed: int,
     log=LOG,
 ) -> RefinementRecord:
