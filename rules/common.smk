@@ -388,7 +388,8 @@ def mem_align(wildcards, attempt):
 
 def mem_match(wildcards, attempt):
     """CPD's (max_points, max_points) kernel G and its E-step matrix P (float64), and the
-    template (measured: 282 MB peak at the default 4000 on the faces clouds).
+    template (282 MB peak RSS for one face-cloud fit at the default 4000, measured once outside
+    the benchmarks).
     """
     fit = config["match"]["max_points"]
     kernel = 8 * fit * min(fit, config["resolution"]["sample_max"])
