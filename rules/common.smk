@@ -140,23 +140,47 @@ def template_id():
     return table.loc[table["chosen"], "sample"].iloc[0]
 
 
+ITERATIONS = config["restore"]["iterations"]
+
+
+def template_round(wildcards):
+    """The round a template belongs to: the `round` wildcard of rules/rounds.smk, or the last
+    round (`restore.iterations`) for results/template/template.npz."""
+    return int(wildcards.get("round", ITERATIONS))
+
+
 def template_sample(wildcards):
-    return template_id()
+    """The template's name: the chosen sample in round 1, the previous round's mean after."""
+    r = template_round(wildcards)
+    return template_id() if r == 1 else f"mean of round {r - 1}"
 
 
 def template_normalized(wildcards):
+    """The chosen sample, normalised: round 1's template and the frame of every round."""
     return f"results/normalized/{template_id()}.npz"
 
 
+def template_shape(wildcards):
+    """What a round's template is sampled from: the chosen sample in round 1, after it the
+    mean of the previous round's restored group (rule mean_template)."""
+    r = template_round(wildcards)
+    return (
+        template_normalized(wildcards) if r == 1 else f"results/rounds/{r - 1}/mean.npz"
+    )
+
+
 def template_record(wildcards):
-    """results/template/template.npz for the per-sample rules, asked for only once the
-    template is known. Were the path a plain input, every align and match job would be
-    planned before the `choose_template` checkpoint ran and stay planned after it, so adding a
-    scan would rerun every correspondence even when the consensus keeps its template. Only
-    waits for the checkpoint (no read of its table: this runs for every job at DAG build).
+    """The template record of the per-sample rules' round (results/template/template.npz for
+    the last), asked for only once the template is known. Were the path a plain input, every
+    align and match job would be planned before the `choose_template` checkpoint ran and stay
+    planned after it, so adding a scan would rerun every correspondence even when the
+    consensus keeps its template. Only waits for the checkpoint (no read of its table: this
+    runs for every job at DAG build).
     """
     if not SHEET.template:
         checkpoints.choose_template.get()
+    if "round" in wildcards.keys():
+        return f"results/rounds/{wildcards.round}/template/template.npz"
     return "results/template/template.npz"
 
 
@@ -190,6 +214,14 @@ def cluster_ids():
 
 
 def cluster_of(wildcards):
+    """The refinement of the sample's cluster. A rule using this (or any function reading the
+    `cluster` checkpoint) must also name results/clusters.tsv as an input: a job planned from a
+    kept clusters.tsv is otherwise not replanned when the checkpoint reruns behind an upstream
+    checkpoint (`choose_template`), and would read a cluster its sample has left (Snakemake
+    9.27, snakemake/snakemake#3862: after `--forcerun template`, export failed with "'b3' is not
+    in list"). Named as an input, the job depends on the checkpoint and is replanned once it
+    has run.
+    """
     table = pd.read_csv(
         checkpoints.cluster.get().output.clusters,
         sep="\t",
@@ -341,7 +373,7 @@ def paper_figures(wildcards):
     return (
         verify
         + ["results/verify/c_study.png", "results/verify/c_curve.png"]
-        + ["results/figures/dendrogram.png"]
+        + ["results/figures/dendrogram.png", "results/clusters.tsv"]  # see cluster_of
         + cluster_figures(wildcards)
         + ([f"results/figures/matching/{matching_example()}.png"] if DIM == 2 else [])
         + [t for t in COMPARE_OUTPUTS if t.endswith(".png")]

@@ -10,6 +10,8 @@ localrules:
 rule export:
     input:
         refined=cluster_of,
+        # the checkpoint's output, named although cluster_of reads it: see cluster_of
+        clusters="results/clusters.tsv",
         matched="results/matched/{sample}.npz",
         sample="results/normalized/{sample}.npz",
         template="results/template/template.npz",

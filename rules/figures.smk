@@ -37,6 +37,7 @@ rule figure_dendrogram:
 rule figure_cluster:
     input:
         unpack(cluster_truth),
+        clusters="results/clusters.tsv",  # see cluster_of
         refined="results/refine/cluster_{cluster}.npz",
         matrix="results/matrix/high.npz",
         template="results/template/template.npz",

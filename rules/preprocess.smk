@@ -75,7 +75,7 @@ checkpoint choose_template:
 
 rule template:
     input:
-        template=template_normalized,
+        template=template_shape,
         code=code_for("scripts/template.py"),
     output:
         "results/template/template.npz",

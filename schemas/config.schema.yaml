@@ -22,6 +22,8 @@ properties:
       in results/template/choice.tsv): the sample whose median distance to the other samples,
       each rigidly aligned to it, is smallest, i.e. the most typical and complete one; point
       counts and file sizes play no part. In a group with meshes only a mesh can be chosen.
+      With restore.iterations above 1 this is the first round's template; later rounds
+      match against the mean of the previous round's restored group.
     default: auto
   roi:
     description: >-
@@ -264,6 +266,17 @@ properties:
           (`predicted_error_rms`, template RMS radii): the fill is a guess of that size, however
           much better than a smooth fill it validated (README, generalization benchmark).
         default: 0.1
+      iterations:
+        type: integer
+        minimum: 1
+        description: >-
+          Rounds of correspondence and restoration (beyond the paper). 1: one round, the
+          paper's method. With more, each round after the first matches every sample again,
+          against the mean of the previous round's restored group (rule mean_template, a
+          groupwise template; results/rounds/); the first round's template is `template`.
+          Each round costs about one more matching of every sample; adding a scan changes the
+          mean, so every correspondence after the first round reruns.
+        default: 1
       merge:
         type: boolean
         description: Export the confidence-weighted merge of measured and restored points (Sec. 4.1.2) instead of the restoration alone.

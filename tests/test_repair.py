@@ -109,7 +109,7 @@ def test_a_fill_whose_validated_error_exceeds_max_error_is_flagged_not_changed(r
     strict = repair_samples(
         P, A, observed, confidence, [0], max_error=loose.predicted_error / 2, **options
     )[0]
-    assert not strict.reliable
+    assert not strict.reliable and strict.reasons == ("max_error",)
     assert np.array_equal(strict.points, loose.points)  # a flag, not another repair
     assert strict.predicted_error == loose.predicted_error
     # the default (0.1 of the RMS radius) is well above this fill's error
@@ -145,7 +145,7 @@ def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
         ring_width=0.3,
         seed=0,
     )[0]
-    assert not out.reliable
+    assert not out.reliable and out.reasons == ("doubtful_rim",)
     assert np.array_equal(out.points[~hole], P[0, ~hole])  # every measured point kept
     assert np.all(out.method[hole] == 3) and np.all(out.method[~hole] == 0)  # smooth fill
 
@@ -179,6 +179,7 @@ def test_a_region_no_other_sample_holds_is_filled_smoothly_and_flagged(rng):
     )[0]
     missing = [r for r in out.regions if r.missing]
     assert [r.fill for r in missing] == ["smooth"] and not out.reliable
+    assert out.reasons == ("no_better_than_smooth",)
     assert np.all(out.method[centre] == 3)
     # the smooth fill stays within the rim's heights (a harmonic interpolation)
     rim = P[0, ~centre, 2]
@@ -329,6 +330,7 @@ def test_a_doubtful_rim_around_a_tiny_spot_does_not_flag_the_sample(rng):
         )[0]
         assert np.all(out.method[spot] == 3)  # filled smoothly from the doubtful rim
         assert out.reliable is reliable, (len(spot), out.reliable)
+        assert out.reasons == (() if reliable else ("doubtful_rim",))
 
 
 def test_a_gap_fill_that_would_cross_the_outline_is_refused(rng):

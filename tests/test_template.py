@@ -7,7 +7,7 @@ from intrashape.geometry.curves import resample_contour
 from intrashape.geometry.sampling import farthest_point_sample
 from intrashape.io import read_shape
 from intrashape.normalize import normalize_points
-from intrashape.template import consensus_template, roi_mask, sample_template
+from intrashape.template import consensus_template, group_mean, roi_mask, sample_template
 
 
 def test_consensus_template_is_never_the_damaged_densest_sample():
@@ -160,3 +160,26 @@ def test_long_2d_contours_are_resampled_evenly_keeping_a_gap():
     assert steps.max() < 1.5 * np.median(steps)  # even: no false gaps a random subset opens
     assert contour_gaps(reduced.points).sum() == 1  # the real gap stays empty
     assert np.allclose(reduced.points[0], gapped[0])
+
+
+def test_group_mean_undoes_the_shrinking_of_parts_that_do_not_coincide(rng):
+    # Two copies of an outline turned by +-30 degrees average to cos(30) times the outline:
+    # the groupwise template must be the outline itself, not a shrunken one.
+    reference = resample_contour(read_shape(BUTTERFLIES / "butterfly-1.gif").points, 200)
+    reference = (reference - reference.mean(0)) / 50.0
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    turned = [reference @ np.array([[c, -s], [s, c]]).T, reference @ np.array([[c, s], [-s, c]]).T]
+    mean = group_mean(np.stack(turned), reference)
+    assert np.allclose(mean, reference, atol=1e-9)
+    assert not np.allclose(np.mean(turned, axis=0), reference, atol=0.05)  # the plain mean shrinks
+    # zero-mean noise averages out; the result keeps the reference's RMS radius
+    noise = rng.normal(scale=0.05, size=reference.shape)
+    noisy = np.stack([reference + noise, reference - noise, reference + 0.3 * noise])
+    mean = group_mean(noisy, reference)
+    radius = np.sqrt(((reference - reference.mean(0)) ** 2).sum(1).mean())
+    assert np.isclose(np.sqrt(((mean - mean.mean(0)) ** 2).sum(1).mean()), radius)
+    assert np.abs(mean - reference).max() < 0.03
+    with pytest.raises(ValueError, match="non-finite"):
+        group_mean(np.where(np.arange(200)[None, :, None] == 7, np.nan, noisy), reference)
+    with pytest.raises(ValueError, match="at least one sample"):
+        group_mean(noisy[:, :100], reference)

@@ -13,7 +13,11 @@ import pytest
 from conftest import BUTTERFLIES, FACES, ROOT
 from PIL import Image
 
+from intrashape.artifacts import MatchRecord, NormalizedShape, RoughRecord, TemplateRecord
+from intrashape.geometry.curves import resample_contour
 from intrashape.io import read_shape
+from intrashape.matrix import unstack
+from intrashape.template import group_mean
 
 pytestmark = pytest.mark.workflow
 
@@ -376,6 +380,59 @@ def test_adding_a_sample_reruns_only_its_jobs_and_the_group_stages(butterfly_run
     assert per_sample == {("normalize", "b9"), ("align", "b9"), ("match", "b9")}
     assert {"assemble", "restore_rough"} <= {r for r, _ in plan}
     assert not {"template", "choose_template"} & {r for r, _ in plan}
+
+
+def test_jobs_reading_the_cluster_checkpoint_are_replanned_when_it_reruns(tmp_path):
+    # A rerun that changes the clusters behind the `choose_template` checkpoint (here: a kept
+    # clusters.tsv with the two clusters' numbers swapped, then --forcerun template, as after
+    # a changed matching setting). Jobs planned from the kept table must be replanned once the
+    # checkpoint has run: before, each export was planned with the swapped cluster and failed
+    # ("'b3' is not in list", Snakemake 9.27, snakemake/snakemake#3862).
+    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 8)]
+    config = BUTTERFLY_CONFIG.replace("n_clusters: 1", "n_clusters: 2")
+    write_scenario(tmp_path, rows, config)
+    snakemake(tmp_path)
+    path = tmp_path / "results" / "clusters.tsv"
+    kept = pd.read_csv(path, sep="\t", dtype={"sample": str}, keep_default_na=False)
+    assert sorted(kept["cluster"].unique()) == [1, 2]
+    swapped = kept.assign(cluster=3 - kept["cluster"])
+    mtime = path.stat().st_mtime
+    swapped.to_csv(path, sep="\t", index=False)
+    os.utime(path, (mtime, mtime))  # looks as current as before
+    snakemake(tmp_path, "--forcerun", "template")
+    rerun = pd.read_csv(path, sep="\t", dtype={"sample": str}, keep_default_na=False)
+    assert rerun.equals(kept)  # the same data make the same clusters
+    # every sample was exported again, from its cluster's refinement (a stale plan reads
+    # the other cluster's and stops, failing the run above)
+    for sample in rerun["sample"]:
+        assert (tmp_path / "results" / "restored" / f"{sample}.npz").stat().st_mtime > mtime
+
+
+def test_a_second_round_matches_every_sample_against_the_mean_of_the_first(tmp_path):
+    # restore.iterations: 2. Round 1 matches against the chosen sample and restores roughly;
+    # the workflow's template is the mean of that restored group, which every sample is
+    # matched against again for the restoration that is exported.
+    rows = [(f"b{k}", BUTTERFLIES / f"butterfly-{k}.gif") for k in range(1, 6)]
+    write_scenario(tmp_path, rows, BUTTERFLY_CONFIG + "restore: {iterations: 2}\n")
+    snakemake(tmp_path)
+    res = tmp_path / "results"
+    choice = pd.read_csv(res / "template" / "choice.tsv", sep="\t", dtype={"sample": str})
+    first = TemplateRecord.load(res / "rounds" / "1" / "template" / "template.npz")
+    final = TemplateRecord.load(res / "template" / "template.npz")
+    assert first.sample == choice.loc[choice["chosen"], "sample"].item()
+    assert final.sample == "mean of round 1"
+    rough = RoughRecord.load(res / "rounds" / "1" / "restore_rough" / "high.npz")
+    assert list(rough.sample_ids) == [s for s, _ in rows]
+    shapes = unstack(rough.A, 2)[~rough.flagged]
+    mean = NormalizedShape.load(res / "rounds" / "1" / "mean.npz")
+    assert np.allclose(mean.points, group_mean(shapes, first.high_points))
+    assert np.allclose(final.high_points, resample_contour(mean.points, len(final.high_points)))
+    for sample, _ in rows:
+        once = MatchRecord.load(res / "rounds" / "1" / "matched" / f"{sample}.npz")
+        again = MatchRecord.load(res / "matched" / f"{sample}.npz")
+        assert once.high_points.shape == again.high_points.shape
+        assert not np.allclose(once.high_points, again.high_points)  # matched anew
+        assert (res / "restored" / f"{sample}.csv").exists()
 
 
 FACES_CONFIG = """

@@ -399,8 +399,9 @@ class RestoredRecord(Artifact):
     the column of A; ``measured``: the column of D; ``observed``: per point; ``confidence``:
     how much of each exported point comes from the group; ``method``: per point, 0 measured,
     1 + index into :data:`intrashape.repair.FILLS` for repaired points; ``reliable``: False
-    when the group predicted a missing part of this sample no better than a smooth fill or a
-    fill used validated with an error above ``restore.max_predicted_error``;
+    for a reason of :data:`intrashape.repair.UNRELIABLE` (a missing part filled smoothly
+    from a doubtful rim or bridged, predicted no better than a smooth fill, or a fill used
+    validated with an error above ``restore.max_predicted_error``);
     ``predicted_error``: the largest held-out error of the fills used (RMS radii);
     ``outline`` (2D only): the exported outline, ``points`` with the measured outline's own
     vertices between consecutive kept measurements

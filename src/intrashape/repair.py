@@ -70,7 +70,14 @@ from intrashape.geometry.transforms import fit_similarity
 from intrashape.merge import blend
 from intrashape.validate import check_points
 
-__all__ = ["FILLS", "RegionRepair", "SampleRepair", "repair_samples", "template_distances"]
+__all__ = [
+    "FILLS",
+    "UNRELIABLE",
+    "RegionRepair",
+    "SampleRepair",
+    "repair_samples",
+    "template_distances",
+]
 
 #: Candidate fills, in the order of the ``method`` codes of :class:`SampleRepair` (0 = kept).
 FILLS = ("group", "local", "smooth")
@@ -143,6 +150,16 @@ class RegionRepair:
         return 0.0 if self.fill == "kept" else float(self.errors.get(self.fill, np.nan))
 
 
+#: Why a sample is not reliably restored (:attr:`SampleRepair.reasons`), in words for logs.
+UNRELIABLE = {
+    "doubtful_rim": "its outline around a missing part was matched doubtfully, so the part "
+    "was filled smoothly",
+    "bridged": "no fill kept the outline simple, so a missing part was bridged smoothly",
+    "no_better_than_smooth": "the group predicts a missing part no better than a smooth fill",
+    "max_error": "a fill validated farther from the truth than restore.max_predicted_error",
+}
+
+
 @dataclass(frozen=True)
 class SampleRepair:
     """A sample's repaired shape in the template frame.
@@ -155,22 +172,29 @@ class SampleRepair:
     method : (M,) int array
         0: measured (kept), 1 + index into ``FILLS`` for repaired points.
     regions : list of RegionRepair
-    reliable : bool
-        False when a missing region's best group-based fill validated no better than a smooth
-        fill or could not be validated, or when missing points were filled smoothly because the
-        sample's rim around them was doubtful or no fill kept a 2D outline simple (unless they
-        form a spot no wider than half the rim width), or when ``predicted_error`` exceeds
-        ``max_error`` of :func:`repair_samples`.
     predicted_error : float
         Largest validated error over the repaired regions (units of the points; 0 if none).
+    reasons : tuple of str
+        Why the sample is not reliably restored (empty when it is), keys of ``UNRELIABLE``:
+        ``"doubtful_rim"``, missing points filled smoothly because the sample's rim around
+        them was doubtful, and ``"bridged"``, because no fill kept a 2D outline simple (either
+        unless they form a spot no wider than half the rim width); ``"no_better_than_smooth"``,
+        a missing region's best group-based fill validated no better than a smooth fill or
+        could not be validated; ``"max_error"``, ``predicted_error`` exceeds ``max_error`` of
+        :func:`repair_samples`.
     """
 
     points: np.ndarray
     confidence: np.ndarray
     method: np.ndarray
     regions: list
-    reliable: bool
     predicted_error: float
+    reasons: tuple = ()
+
+    @property
+    def reliable(self) -> bool:
+        """True when there is no reason to doubt the restoration (``reasons`` is empty)."""
+        return not self.reasons
 
 
 def _regions(mask: np.ndarray, graph) -> list[np.ndarray]:
@@ -359,7 +383,7 @@ def repair_samples(
         conf = np.where(own[j], np.minimum(confidence[j], 0.49), 1.0)
         method = np.zeros(m, dtype=np.int64)
         repairs = []
-        doubtful = False
+        reasons = set()
         if P.shape[2] == 2 and not observed[j].all():
             # the outline to keep simple: missing points bridged smoothly until repaired (the
             # substituted values of a gap say nothing)
@@ -387,7 +411,8 @@ def repair_samples(
                 conf[region] = 0.0
                 # only a fill can be unreliable, and a smooth fill of a spot no wider than
                 # half the rim width is as good as a fill gets there
-                doubtful = doubtful or not _is_spot(lost, distances, ring_width)
+                if not _is_spot(lost, distances, ring_width):
+                    reasons.add("doubtful_rim")
                 if len(lost):
                     known = np.ones(m, bool)
                     known[lost] = False
@@ -428,7 +453,8 @@ def repair_samples(
                 # no fill keeps the outline simple: bridged smoothly, and unless it is a
                 # small spot the sample is not reliably restored
                 chosen = "smooth"
-                doubtful = doubtful or not _is_spot(lost, distances, ring_width)
+                if not _is_spot(lost, distances, ring_width):
+                    reasons.add("bridged")
             fill = candidates[chosen]
             held = region[observed[j, region]]
             if missing and len(held):
@@ -454,15 +480,18 @@ def repair_samples(
             method[region] = 1 + FILLS.index(chosen)
             repairs.append(RegionRepair(region, missing, chosen, errors, worst, deviation))
         missing_regions = [r for r in repairs if r.missing]
-        reliable = not doubtful and all(
+        if not all(
             np.isfinite(r.errors.get(r.fill, np.nan))
             and min(r.errors.get("group", np.inf), r.errors.get("local", np.inf))
             < r.errors.get("smooth", np.inf)
             for r in missing_regions
-        )
+        ):
+            reasons.add("no_better_than_smooth")
         predicted = max((r.error for r in repairs if np.isfinite(r.error)), default=0.0)
-        reliable = reliable and predicted <= max_error
-        out[int(j)] = SampleRepair(points, conf, method, repairs, reliable, predicted)
+        if not predicted <= max_error:
+            reasons.add("max_error")
+        order = [k for k in UNRELIABLE if k in reasons]
+        out[int(j)] = SampleRepair(points, conf, method, repairs, predicted, tuple(order))
     return out
 
 

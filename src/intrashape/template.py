@@ -22,7 +22,7 @@ from intrashape.geometry.meshes import crop_mesh, densify_surface, remesh_unifor
 from intrashape.geometry.sampling import farthest_point_sample
 from intrashape.geometry.surface import Surface
 
-__all__ = ["TemplateChoice", "consensus_template", "roi_mask", "sample_template"]
+__all__ = ["TemplateChoice", "consensus_template", "group_mean", "roi_mask", "sample_template"]
 
 
 @dataclass(frozen=True)
@@ -164,6 +164,51 @@ def consensus_template(
     best = float(np.nanmin(score))
     near = np.flatnonzero(score <= (1.0 + tolerance) * best)  # NaN compares False
     return TemplateChoice(int(near[0]), score, coarse, provisional)
+
+
+def group_mean(shapes: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """The groupwise template: the mean of a group's restored shapes (beyond the paper).
+
+    The restored shapes are in dense correspondence with the template and in its frame, so
+    their point-wise mean is a template every sample has contributed to (``restore.iterations``,
+    issue 8; the paper's Sec. 6 notes its joint method "works not iteratively"). Averaging
+    shapes whose parts do not coincide (articulated limbs, a rotated outline) shrinks the
+    mean, so it is rescaled about its centroid to the RMS radius of ``reference``.
+
+    Parameters
+    ----------
+    shapes : (n_samples, n_points, dim) float array
+        Restored shapes, point j of every sample corresponding to template point j.
+    reference : (n_points, dim) float array
+        The template points the shapes correspond to (whose RMS radius the mean keeps).
+
+    Returns
+    -------
+    (n_points, dim) float array
+
+    Raises
+    ------
+    ValueError
+        If there is no shape, the shapes do not match ``reference`` or are not finite.
+    """
+    shapes, reference = np.asarray(shapes, dtype=float), np.asarray(reference, dtype=float)
+    if shapes.ndim != 3 or len(shapes) == 0 or shapes.shape[1:] != reference.shape:
+        raise ValueError(
+            f"shapes must be (n_samples, {reference.shape[0]}, {reference.shape[-1]}) "
+            f"with at least one sample, got {shapes.shape}"
+        )
+    if not np.isfinite(shapes).all():
+        raise ValueError("the restored shapes hold non-finite coordinates")
+    mean = shapes.mean(axis=0)
+    centre = mean.mean(axis=0)
+
+    def rms(p):
+        return float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
+
+    spread = rms(mean)
+    if spread <= 1e-12:
+        raise ValueError("the mean of the restored shapes is a single point")
+    return centre + (mean - centre) * (rms(reference) / spread)
 
 
 def roi_mask(points: np.ndarray, roi: dict | None) -> np.ndarray:

@@ -18,7 +18,7 @@ from intrashape.artifacts import (
     TemplateRecord,
 )
 from intrashape.matrix import point_mask, unstack
-from intrashape.repair import repair_samples, template_distances
+from intrashape.repair import UNRELIABLE, repair_samples, template_distances
 from intrashape.restore import choose_c, restore_group, screen_group
 
 __all__ = ["refine", "restore_rough"]
@@ -234,11 +234,14 @@ def refine(
             ),
             ""
             if rep.reliable
-            else f"; NOT reliably restored: a fill validated {rep.predicted_error:.3g} RMS radii "
-            f"from the truth (restore.max_predicted_error {max_error:g})"
-            if rep.predicted_error > max_error
-            else "; NOT reliably restored: the group predicts the missing "
-            "part no better than a smooth fill",
+            else "; NOT reliably restored: "
+            + "; ".join(
+                f"a fill validated {rep.predicted_error:.3g} RMS radii from the truth "
+                f"(restore.max_predicted_error {max_error:g})"
+                if reason == "max_error"
+                else UNRELIABLE[reason]
+                for reason in rep.reasons
+            ),
         )
     return RefinementRecord(
         A=result.A[:, keep],

@@ -7,10 +7,11 @@ import logging
 import numpy as np
 import pandas as pd
 
-from intrashape.artifacts import NormalizedShape, TemplateRecord
-from intrashape.template import consensus_template, sample_template
+from intrashape.artifacts import NormalizedShape, RoughRecord, TemplateRecord
+from intrashape.matrix import unstack
+from intrashape.template import consensus_template, group_mean, sample_template
 
-__all__ = ["auto_resolutions", "choose_template", "resolutions", "template"]
+__all__ = ["auto_resolutions", "choose_template", "mean_template", "resolutions", "template"]
 
 LOG = logging.getLogger("intrashape")
 
@@ -157,4 +158,53 @@ def template(
         low_points=sampled["low"].points,
         high_points=sampled["high"].points,
         high_faces=sampled["high"].faces,
+    )
+
+
+def mean_template(
+    template: TemplateRecord, rough: RoughRecord, frame: NormalizedShape, *, log=LOG
+) -> NormalizedShape:
+    """The next round's template: the mean of this round's restored group (``restore.iterations``).
+
+    Parameters
+    ----------
+    template : TemplateRecord
+        This round's template.
+    rough : RoughRecord
+        This round's rough restoration at the high resolution (Eq. 15): every sample's
+        restored shape at the template's high-resolution points.
+    frame : NormalizedShape
+        The first round's template sample: the frame every round shares (its normalisation is
+        what maps template coordinates to its input coordinates, e.g. for the groups stage).
+    log : logging.Logger
+
+    Returns
+    -------
+    NormalizedShape
+        :func:`intrashape.template.group_mean` of the samples not flagged as matched too
+        incompletely (all of them if every one is), with the template's high-resolution
+        triangles for a mesh template; ``source`` says what it is.
+    """
+    dim = template.high_points.shape[1]
+    use = ~rough.flagged if (~rough.flagged).any() else np.ones_like(rough.flagged)
+    shapes = unstack(rough.A, dim)[use]
+    mean = group_mean(shapes, template.high_points)
+    moved = np.linalg.norm(mean - template.high_points, axis=1)
+    log.info(
+        "mean of %d of %d restored samples (template %s): moved the template points by "
+        "%.4g RMS radii on average, %.4g at most",
+        int(use.sum()),
+        len(use),
+        template.sample,
+        float(moved.mean()),
+        float(moved.max()),
+    )
+    return NormalizedShape(
+        points=mean,
+        faces=template.high_faces,
+        to_normalized=frame.to_normalized,
+        rms_radius=frame.rms_radius,
+        kind=frame.kind,
+        source=f"mean of the restored group (template {template.sample})",
+        image_shape=frame.image_shape,
     )
