@@ -85,10 +85,10 @@ def test_missing_and_corrupt_regions_are_repaired_and_a_mild_difference_kept(rng
     assert np.array_equal(again[0].points, out[0].points)
 
 
-def test_a_fill_whose_validated_error_exceeds_max_error_is_flagged_not_changed(rng):
-    """The same repair of a missing bump top, reported reliable or not by ``max_error`` alone:
-    a fill validated (on held-out copies of the region) farther from the truth than
-    ``max_error`` is a guess of that size, whatever it beat."""
+def test_a_group_fill_validated_worse_than_max_error_is_not_used(rng):
+    """A missing bump top: a group fill validated (on held-out copies of the region) farther
+    from the truth than ``max_error`` is a guess of that size, whatever it beat, so the part
+    is filled smoothly from its rim instead and the sample is flagged."""
     grid, truth = bumpy_group(rng)
     P = truth.copy()
     observed = np.ones(P.shape[:2], bool)
@@ -110,8 +110,11 @@ def test_a_fill_whose_validated_error_exceeds_max_error_is_flagged_not_changed(r
         P, A, observed, confidence, [0], max_error=loose.predicted_error / 2, **options
     )[0]
     assert not strict.reliable and strict.reasons == ("max_error",)
-    assert np.array_equal(strict.points, loose.points)  # a flag, not another repair
-    assert strict.predicted_error == loose.predicted_error
+    assert loose.method[centre].max() in (1, 2)  # a group-based fill where it is trusted
+    assert np.all(strict.method[centre] == 3)  # smooth where it is not
+    assert np.array_equal(strict.points[~centre], loose.points[~centre])  # measured, kept
+    smooth = next(r for r in strict.regions if r.missing)
+    assert smooth.fill == "smooth" and strict.predicted_error == smooth.errors["smooth"]
     # the default (0.1 of the RMS radius) is well above this fill's error
     default = repair_samples(P, A, observed, confidence, [0], **options)[0]
     assert default.reliable

@@ -180,8 +180,9 @@ class SampleRepair:
         them was doubtful, and ``"bridged"``, because no fill kept a 2D outline simple (either
         unless they form a spot no wider than half the rim width); ``"no_better_than_smooth"``,
         a missing region's best group-based fill validated no better than a smooth fill or
-        could not be validated; ``"max_error"``, ``predicted_error`` exceeds ``max_error`` of
-        :func:`repair_samples`.
+        could not be validated; ``"max_error"``, a group-based fill validated farther from the
+        truth than ``max_error`` of :func:`repair_samples` (and was not used) or
+        ``predicted_error`` exceeds it.
     """
 
     points: np.ndarray
@@ -320,9 +321,11 @@ def repair_samples(
         Corrupted (not missing) regions of fewer points are kept as measured without
         validation.
     max_error : float
-        A sample whose largest validated error of the fills used (``predicted_error``, units
-        of the points: template RMS radii) exceeds this is not reliably restored
-        (``restore.max_predicted_error``).
+        A group-based fill (``"group"`` or ``"local"``) that validated with a larger error
+        (units of the points: template RMS radii; ``restore.max_predicted_error``) is not
+        used: the region is kept as measured if corrupted and filled smoothly if missing. A
+        sample with such a region, or whose largest validated error of the fills used
+        (``predicted_error``) exceeds this, is not reliably restored.
     seed : int
 
     Returns
@@ -430,6 +433,17 @@ def repair_samples(
                 if not simple or is_simple_polygon(trial):
                     chosen = best
                     break
+            if chosen in ("group", "local") and not errors[chosen] <= max_error:
+                # The best group-based fill validated farther from the truth than max_error:
+                # a guess of that size. No invention: a corruption is kept as measured, a
+                # missing part filled smoothly from its rim; either way the sample is not
+                # reliably restored.
+                reasons.add("max_error")
+                if not missing:
+                    repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
+                    conf[region] = 0.0
+                    continue
+                chosen = "smooth"
             deviation = float("nan")
             if chosen is not None and not missing:
                 # replaced only when the group agrees on what belongs there and the
