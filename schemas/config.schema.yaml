@@ -261,10 +261,12 @@ properties:
         type: number
         exclusiveMinimum: 0
         description: >-
-          A restored sample is flagged as not reliably restored (`flag_unreliable`) when one of
-          the fills it uses validated with a larger error on held-out copies of its region
-          (`predicted_error_rms`, template RMS radii): the fill is a guess of that size, however
-          much better than a smooth fill it validated (README, generalization benchmark).
+          A group-based fill (group or locally aligned) that validated with a larger error on
+          held-out copies of its region (template RMS radii) is a guess of that size, however
+          much better than a smooth fill it validated: it is not used (a corruption is kept as
+          measured, a missing part filled smoothly from its rim) and the sample is flagged as
+          not reliably restored (`flag_unreliable`), as is one whose fills used validated
+          above it (`predicted_error_rms`; README, generalization benchmark).
         default: 0.1
       iterations:
         type: integer

@@ -433,16 +433,13 @@ def repair_samples(
                 if not simple or is_simple_polygon(trial):
                     chosen = best
                     break
-            if chosen in ("group", "local") and not errors[chosen] <= max_error:
-                # The best group-based fill validated farther from the truth than max_error:
-                # a guess of that size. No invention: a corruption is kept as measured, a
-                # missing part filled smoothly from its rim; either way the sample is not
-                # reliably restored.
+            # A group-based fill that validated farther from the truth than max_error is a
+            # guess of that size: not used (no invention). A corruption it would replace is
+            # kept as measured, a missing part filled smoothly from its rim; either way the
+            # sample is not reliably restored.
+            guess = chosen in ("group", "local") and not errors[chosen] <= max_error
+            if guess and missing:
                 reasons.add("max_error")
-                if not missing:
-                    repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
-                    conf[region] = 0.0
-                    continue
                 chosen = "smooth"
             deviation = float("nan")
             if chosen is not None and not missing:
@@ -457,7 +454,9 @@ def repair_samples(
                     chosen,
                     spread,
                 )
-                if not far:
+                if far and guess:
+                    reasons.add("max_error")
+                if not far or guess:
                     chosen = None
             if chosen is None and not missing:
                 repairs.append(RegionRepair(region, False, "kept", errors, worst, deviation))

@@ -132,8 +132,9 @@ def refine(
     tol, max_iter, seed
         ``restore.tol``, ``restore.max_iter``, ``seed``.
     max_error : float
-        ``restore.max_predicted_error``: a sample whose fills validated with a larger error
-        (template RMS radii) is not reliably restored (:func:`intrashape.repair.repair_samples`).
+        ``restore.max_predicted_error`` (template RMS radii): a group-based fill that validated
+        with a larger error is not used (corruption kept, missing part filled smoothly) and
+        the sample is not reliably restored (:func:`intrashape.repair.repair_samples`).
     log : logging.Logger
 
     Returns
