@@ -430,3 +430,10 @@ def test_a_bite_with_slid_partners_around_it_is_grown_to_a_rim_that_fits(rng):
     # a grown region needs grown_factor times the evidence: asked for far more, it is kept
     strict = repair(grown_factor=100.0)[0]
     assert np.array_equal(strict.points, P[0]) and not strict.method.any()
+    assert out[0].reliable and strict.reliable  # kept for want of evidence: nothing to doubt
+    # a fill validated farther from the truth than max_error is a guess: the bite is kept
+    # as measured and the sample flagged for it
+    errors = [r.errors[r.fill] for r in out[0].regions if r.fill in ("group", "local")]
+    guessed = repair(max_error=0.5 * min(errors))[0]
+    assert np.array_equal(guessed.points, P[0]) and not guessed.method.any()
+    assert guessed.reasons == ("max_error",)
