@@ -21,6 +21,7 @@ from intrashape.geometry.curves import contour_gaps, resample_contour, resample_
 from intrashape.geometry.meshes import crop_mesh, densify_surface, remesh_uniform
 from intrashape.geometry.sampling import farthest_point_sample
 from intrashape.geometry.surface import Surface
+from intrashape.normalize import rms_radius
 
 __all__ = ["TemplateChoice", "consensus_template", "group_mean", "roi_mask", "sample_template"]
 
@@ -201,14 +202,10 @@ def group_mean(shapes: np.ndarray, reference: np.ndarray) -> np.ndarray:
         raise ValueError("the restored shapes hold non-finite coordinates")
     mean = shapes.mean(axis=0)
     centre = mean.mean(axis=0)
-
-    def rms(p):
-        return float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
-
-    spread = rms(mean)
+    spread = rms_radius(mean)
     if spread <= 1e-12:
         raise ValueError("the mean of the restored shapes is a single point")
-    return centre + (mean - centre) * (rms(reference) / spread)
+    return centre + (mean - centre) * (rms_radius(reference) / spread)
 
 
 def roi_mask(points: np.ndarray, roi: dict | None) -> np.ndarray:

@@ -237,8 +237,7 @@ def refine(
             if rep.reliable
             else "; NOT reliably restored: "
             + "; ".join(
-                f"a fill validated {rep.predicted_error:.3g} RMS radii from the truth "
-                f"(restore.max_predicted_error {max_error:g})"
+                f"{UNRELIABLE[reason]} ({max_error:g})"
                 if reason == "max_error"
                 else UNRELIABLE[reason]
                 for reason in rep.reasons

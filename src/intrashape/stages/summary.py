@@ -33,9 +33,8 @@ def summary(
         :mod:`intrashape.repair`), the c of the refinement, the validated error of the repair
         in RMS radii of the template, ``residual`` (:func:`intrashape.restore.relative_residual`
         of the refinement), ``flagged`` (too much missing: kept out of the group's own
-        restoration), ``flag_unreliable`` (the group predicts a missing part no better than a
-        smooth fill, or a fill used validated with an error above
-        ``restore.max_predicted_error``).
+        restoration), ``flag_unreliable`` (not reliably restored, for a reason of
+        :data:`intrashape.repair.UNRELIABLE`, which the refine log names).
 
     Raises
     ------
