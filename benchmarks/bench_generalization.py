@@ -34,7 +34,11 @@ gap, bite, refill, gap, ... with one sample per kind in groups of at most 15 sam
 above. ``intrashape.damage.damage_shape`` makes the copy (fraction `FRACTION_2D` of the outline
 points in 2D, `FRACTION_3D` of the points in 3D) with its own seeded stream per sample; a
 sample for which a kind is impossible (a bite needs a centre whose disk clips the outline once)
-passes to the next sample of the permutation. Kinds: ``gap`` = mode ``cut`` (2D: an ordered
+passes to the next sample of the permutation. A damage that changes the shape by less than
+`MIN_DAMAGE` (its "before" error below a third of what target 3 lets an intact sample change:
+1 - IoU 0.01 for silhouettes, 0.33 % of the RMS radius otherwise) is no test of a restoration
+and is drawn again on the same sample from the next seeded stream (up to `DAMAGE_ATTEMPTS`
+draws; the results' damage notes list every redraw). Kinds: ``gap`` = mode ``cut`` (2D: an ordered
 contour CSV with a gap, as the workflow's 2D cut writes it; 3D: a hole), ``bite`` = mode
 ``bite`` (2D: a disk-shaped notch, written as a silhouette PNG for image groups and as a CSV
 for contour groups; 3D: a smooth dent), ``refill`` = mode ``smooth`` (2D: a smooth curve across
@@ -106,6 +110,12 @@ CLOUD_NOISE = 0.005
 MODE = {"gap": "cut", "bite": "bite", "refill": "smooth"}
 KINDS = ("gap", "bite", "refill", "occlusion")
 IOU_TARGET, DIST_TARGET, RATIO_TARGET, CORR_TARGET = 0.97, 0.01, 0.5, 2.0
+#: Smallest damage that is a test ("before" error: 1 - IoU for silhouettes, distance / RMS
+#: radius otherwise): a third of what target 3 lets an intact sample change. Below it the
+#: ratio after / before measures the matching floor, not a restoration (a cut along a
+#: straight edge changes nothing; a smooth refill of an arc that is already smooth, 0.02 %).
+MIN_DAMAGE = {"silhouette": (1 - IOU_TARGET) / 3, "distance": DIST_TARGET / 3}
+DAMAGE_ATTEMPTS = 10
 #: Kimia99 groups with real occlusions: members, and occluded image -> its intact original.
 KIMIA99 = {
     "hand": (
@@ -144,6 +154,7 @@ class Sample:
     clean: Path | None = None  # clouds: the noise-free mesh the sample was drawn from
     points: np.ndarray | None = None  # generated data, written to `source` when prepared
     shift: tuple[int, int] = (0, 0)  # silhouettes: truth mask offset in the input's frame
+    attempts: int = 1  # synthetic damage: draws until it was at least MIN_DAMAGE
 
 
 @dataclass
@@ -230,30 +241,52 @@ def select(groups: list[Group], patterns: str | None) -> list[Group]:
 # ------------------------------------------------------------------------------ preparation
 
 
+def damage_size(group: Group, s: Sample, path: Path) -> float:
+    """The "before" error of damaged copy `path` of `s` (the metric of the module docstring)."""
+    truth = s.clean if s.clean is not None else s.source
+    if group.data == "silhouette":
+        return 1 - iou(mask_of(path), mask_of(truth))
+    return shape_distance(path, truth)
+
+
 def damage_copy(group: Group, s: Sample, kind: str, seed: int, out: Path) -> Path:
-    """Write a damaged copy of sample `s` (see the module docstring); return its path."""
+    """Write a damaged copy of sample `s` (see the module docstring); return its path.
+
+    A copy whose damage is smaller than `MIN_DAMAGE` is drawn again (attempt k >= 1 seeded by
+    ``[seed, group, sample, k]``; attempt 0 by ``[seed, group, sample]``), at most
+    `DAMAGE_ATTEMPTS` times; then ValueError.
+    """
     shape = read_shape(s.source)
-    rng = np.random.default_rng(
-        [seed, zlib.crc32(group.name.encode()), zlib.crc32(s.name.encode())]
+    floor = MIN_DAMAGE["silhouette" if group.data == "silhouette" else "distance"]
+    sizes = []
+    for attempt in range(DAMAGE_ATTEMPTS):
+        key = [seed, zlib.crc32(group.name.encode()), zlib.crc32(s.name.encode())]
+        dmg = damage_shape(
+            shape.points,
+            shape.faces,
+            fraction=FRACTION_2D if shape.dim == 2 else FRACTION_3D,
+            mode=MODE[kind],
+            rng=np.random.default_rng(key + [attempt] if attempt else key),
+            ordered=shape.dim == 2,
+        )
+        if shape.dim == 3:
+            path = out / f"{s.name}.{kind}.ply"
+            write_mesh(path, dmg.points, dmg.faces)
+        elif kind == "gap" or shape.kind == "contour":
+            path = out / f"{s.name}.{kind}.csv"
+            write_contour_csv(path, dmg.points)
+        else:
+            path = out / f"{s.name}.{kind}.png"
+            write_silhouette(path, dmg.points, shape.image_shape)
+        sizes.append(damage_size(group, s, path))
+        if sizes[-1] >= floor:
+            s.attempts = attempt + 1
+            return path
+        path.unlink()
+    raise ValueError(
+        f"{DAMAGE_ATTEMPTS} draws changed the shape by at most {max(sizes):.3g}, "
+        f"below the floor {floor:g}"
     )
-    dmg = damage_shape(
-        shape.points,
-        shape.faces,
-        fraction=FRACTION_2D if shape.dim == 2 else FRACTION_3D,
-        mode=MODE[kind],
-        rng=rng,
-        ordered=shape.dim == 2,
-    )
-    if shape.dim == 3:
-        path = out / f"{s.name}.{kind}.ply"
-        write_mesh(path, dmg.points, dmg.faces)
-    elif kind == "gap" or shape.kind == "contour":
-        path = out / f"{s.name}.{kind}.csv"
-        write_contour_csv(path, dmg.points)
-    else:
-        path = out / f"{s.name}.{kind}.png"
-        write_silhouette(path, dmg.points, shape.image_shape)
-    return path
 
 
 def assign_damage(group: Group, seed: int, out: Path) -> list[str]:
@@ -271,6 +304,11 @@ def assign_damage(group: Group, seed: int, out: Path) -> list[str]:
                 notes.append(f"{s.name}: no {kind} ({err}); next sample")
                 continue
             s.kind = kind
+            if s.attempts > 1:
+                notes.append(
+                    f"{s.name}: {kind} drawn {s.attempts} times (the earlier draws changed "
+                    "the shape by less than MIN_DAMAGE)"
+                )
             break
     return notes
 

@@ -437,3 +437,60 @@ def test_a_bite_with_slid_partners_around_it_is_grown_to_a_rim_that_fits(rng):
     guessed = repair(max_error=0.5 * min(errors))[0]
     assert np.array_equal(guessed.points, P[0]) and not guessed.method.any()
     assert guessed.reasons == ("max_error",)
+
+
+def test_a_gap_no_fill_can_repair_simply_is_bridged_from_its_kept_flanks(rng):
+    """A gap whose doubted flanks dip into a bay that a finger of the sample's own outline
+    overhangs: every fill over the region (the group's arc, the locally aligned copy, the
+    smooth chord from the region's rim) would cross the finger. The flanks are kept, the gap
+    bridged from them, the outline stays simple and the sample says why it is unreliable."""
+    from intrashape.geometry.polygons import is_simple_polygon
+
+    n, m = 10, 200
+    t = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    circle = np.column_stack([np.cos(t), np.sin(t)])
+    truth = np.stack([rng.uniform(0.95, 1.05) * circle for _ in range(n)])
+    radius = np.linalg.norm(truth[0, 0])
+
+    def polar(angles, radii, k):  # k points along a polyline in (degrees, radius)
+        u, s = np.linspace(0, 1, k), np.linspace(0, 1, len(angles))
+        a, r = np.radians(np.interp(u, s, angles)), radius * np.interp(u, s, radii)
+        return np.column_stack([r * np.cos(a), r * np.sin(a)])
+
+    P = truth.copy()
+    flanks, gap = np.r_[20:30, 51:61], np.arange(30, 51)
+    P[0, 20:30] = np.linspace(truth[0, 19], polar([70], [0.3], 1)[0], 11)[1:]
+    P[0, 51:61] = np.linspace(polar([76], [0.3], 1)[0], truth[0, 61], 11)[:-1]
+    P[0, 71:80] = polar([126.0, 115, 52], [1.0, 1.06, 0.76], 10)[1:]  # the finger, out
+    P[0, 80:88] = polar([52.0, 140], [0.86, 1.2], 8)  # and back above the arc
+    observed = np.ones((n, m), bool)
+    observed[0, gap] = False
+    P[0, gap] = rng.normal(0, 0.5, (len(gap), 2))  # substituted values say nothing
+    confidence = np.zeros((n, m))
+    confidence[0, flanks] = 1.0
+    assert not is_simple_polygon(
+        np.where(np.isin(np.arange(m), np.r_[flanks, gap])[:, None], truth[0], P[0])
+    )  # the group's arc crosses
+
+    out = repair_samples(
+        P,
+        truth.copy(),
+        observed,
+        confidence,
+        [0],
+        graph=neighbour_graph(truth.mean(axis=0), ordered=True),
+        distances=template_distances(truth.mean(axis=0), ordered=True, radius=0.5),
+        restore=lambda points, trusted: truth.copy(),
+        ring_width=0.25,
+        seed=0,
+    )[0]
+    assert "bridged" in out.reasons and not out.reliable
+    assert is_simple_polygon(out.points)
+    assert np.array_equal(out.points[flanks], P[0, flanks])  # measured, kept
+    assert np.all(out.method[flanks] == 0) and np.all(out.method[gap] == 3)
+    # the gap is the straight bridge between the flanks' ends
+    a, b = P[0, 29], P[0, 51]
+    along = (out.points[gap] - a) @ (b - a) / np.sum((b - a) ** 2)
+    assert np.all((along > 0) & (along < 1)) and np.all(np.diff(along) > 0)
+    assert np.allclose(out.points[gap], a + along[:, None] * (b - a), atol=1e-9)
+    assert [(r.fill, r.missing) for r in out.regions] == [("kept", False), ("smooth", True)]

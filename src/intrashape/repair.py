@@ -463,11 +463,23 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             if chosen is None:
-                # no fill keeps the outline simple: bridged smoothly, and unless it is a
-                # small spot the sample is not reliably restored
-                chosen = "smooth"
+                # No fill keeps the outline simple: the region's measured points are kept and
+                # its missing ones bridged smoothly from them (the outline found simple above;
+                # the smooth candidate, which replaces the measured points too, was not), and
+                # unless they form a small spot the sample is not reliably restored.
                 if not _is_spot(lost, distances, ring_width):
                     reasons.add("bridged")
+                held = region[observed[j, region]]
+                if len(held):
+                    repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
+                    conf[held] = 0.0
+                known = np.ones(m, bool)
+                known[lost] = False
+                points[lost] = harmonic_extension(points, known, graph)[lost]
+                conf[lost] = 1.0
+                method[lost] = 1 + FILLS.index("smooth")
+                repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+                continue
             fill = candidates[chosen]
             held = region[observed[j, region]]
             if missing and len(held):
