@@ -171,6 +171,21 @@ def test_more_clusters_than_samples_is_refused(contour_sheet):
     check_settings(defaults(cluster__n_clusters=6, cluster__height=1.0), contour_sheet)
 
 
+def test_landmarks_with_rounds_matched_against_the_mean_are_refused(tmp_path):
+    rows = []
+    for k in range(4):
+        write_square(tmp_path / f"s{k}.csv", offset=k)
+        (tmp_path / f"s{k}.lm.csv").write_text("x,y\n0,10\n10,0\n0,-10\n")
+        rows.append((f"s{k}", f"s{k}.csv", f"s{k}.lm.csv"))
+    sheet = SampleSheet.from_tsv(write_sheet(tmp_path, rows, "sample\tpath\tlandmarks"))
+    check_settings(defaults(match__method="mls"), sheet)
+    check_settings(defaults(restore__iterations=2), sheet)  # landmarks unused: fine
+    with pytest.raises(ConfigError, match=r"restore.iterations: 2 rounds with match.method mls"):
+        check_settings(defaults(match__method="mls", restore__iterations=2), sheet)
+    plain = SampleSheet.from_tsv(write_sheet(tmp_path, [r[:2] for r in rows]))
+    check_settings(defaults(match__method="mls", restore__iterations=2), plain)
+
+
 def test_groups_settings_are_checked_against_the_sheets_groups(tmp_path):
     rows = []
     for k in range(5):

@@ -106,7 +106,9 @@ def check_settings(config: Mapping, sheet) -> None:
         exceeds the number of samples; when the group is of point clouds and a numeric
         ``resolution.high`` exceeds ``resolution.sample_max`` or the points of a sample that
         may be the template; with a ``group`` column, when it names fewer than 2 groups or
-        ``groups.n_clusters`` exceeds them (or is null without ``groups.height``).
+        ``groups.n_clusters`` exceeds them (or is null without ``groups.height``); when
+        ``match.method`` is ``mls``, the sheet has landmarks and ``restore.iterations`` > 1
+        (the later rounds' template is the group's mean, on which no landmark was picked).
     """
     res, clus = config["resolution"], config["cluster"]
     numbers = all(isinstance(res[k], int) for k in ("low", "high"))  # not `auto`
@@ -129,6 +131,14 @@ def check_settings(config: Mapping, sheet) -> None:
         )
     _check_cloud_resolution(config, sheet)
     _check_groups(config.get("groups", {}), sheet)
+    rounds = config["restore"]["iterations"]
+    if config["match"]["method"] == "mls" and rounds > 1 and any(map(sheet.landmarks, sheet.ids)):
+        raise ConfigError(
+            f"config key restore.iterations: {rounds} rounds with match.method mls and the "
+            "sheet's landmarks: the rounds after the first match against the group's mean, "
+            "which holds no landmarks; set restore.iterations to 1 (or drop the sheet's "
+            "landmarks column to match without them)"
+        )
 
 
 def _check_groups(groups, sheet) -> None:
