@@ -15,7 +15,10 @@ as before the sparse E-step: the baseline). Reported per setting, mean over face
 - err: mean distance of the deformed template vertex k to the true vertex k of face j, in %
   of the RMS radius (the correspondence error before the partner is projected on the sample);
 - time: wall seconds of the fit; speed-up: dense time / shipped time, same max_points;
-- the largest difference of the deformed template between the dense and the shipped fit.
+- the largest difference of the deformed template between the dense and the shipped fit;
+- peak MB: the largest memory traced (``tracemalloc``: numpy's and Python's allocations, not
+  the KD-tree's own) during one fit (the first face), in a separate pass so that tracing
+  does not slow the timed fits; the dense E-step holds the M x N responsibilities.
 
 ``--threads default`` leaves the BLAS thread pools as they are; ``1`` limits them to one
 thread (threadpoolctl). ``fit_cpd`` limits BLAS to one thread during the fit either way
@@ -28,6 +31,7 @@ import argparse
 import platform
 import sys
 import time
+import tracemalloc
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -74,9 +78,19 @@ def run(template, faces, max_points: int, sparse: bool, seed: int) -> dict:
             moved = fit(template)
             deformed.append(moved)
             errors.append(100 * float(np.linalg.norm(moved - truth, axis=1).mean()))
+        name, _, noisy = faces[0]
+        tracemalloc.start()
+        cpd.fit_cpd(template, noisy, max_points=max_points, seed=seed, **SETTINGS)
+        peak_mb = tracemalloc.get_traced_memory()[1] / 1e6
+        tracemalloc.stop()
     finally:
         cpd.SPARSE_FRACTION = saved
-    return {"err": float(np.mean(errors)), "s": float(np.mean(seconds)), "deformed": deformed}
+    return {
+        "err": float(np.mean(errors)),
+        "s": float(np.mean(seconds)),
+        "deformed": deformed,
+        "peak_mb": peak_mb,
+    }
 
 
 def main(argv=None) -> int:
@@ -104,7 +118,8 @@ def main(argv=None) -> int:
                 print(
                     f"threads {threads}, max_points {max_points}: err {shipped['err']:.2f} % "
                     f"(dense {dense['err']:.2f} %), {shipped['s']:.2f} s (dense "
-                    f"{dense['s']:.2f} s, x{dense['s'] / shipped['s']:.1f}), diff {diff:.1e}",
+                    f"{dense['s']:.2f} s, x{dense['s'] / shipped['s']:.1f}), diff {diff:.1e}, "
+                    f"peak {shipped['peak_mb']:.0f} MB (dense {dense['peak_mb']:.0f} MB)",
                     flush=True,
                 )
     lines = [
@@ -119,14 +134,14 @@ def main(argv=None) -> int:
         "dense E-step (every pair, every iteration).",
         "",
         "| BLAS threads | max_points | err % | err % (dense) | s / fit | s / fit (dense) "
-        "| speed-up | largest difference |",
-        "|---|---|---|---|---|---|---|---|",
+        "| speed-up | largest difference | peak MB | peak MB (dense) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for threads, max_points, dense, shipped, diff in rows:
         lines.append(
             f"| {threads} | {max_points} | {shipped['err']:.2f} | {dense['err']:.2f} | "
             f"{shipped['s']:.2f} | {dense['s']:.2f} | {dense['s'] / shipped['s']:.1f} | "
-            f"{diff:.1e} |"
+            f"{diff:.1e} | {shipped['peak_mb']:.0f} | {dense['peak_mb']:.0f} |"
         )
     args.out.write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
