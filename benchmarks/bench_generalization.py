@@ -356,6 +356,7 @@ def prepare(group: Group, gdir: Path, seed: int) -> list[str]:
         }
     )
     manifest.to_csv(gdir / "manifest.tsv", sep="\t", index=False)
+    (gdir / "damage_notes.txt").write_text("".join(f"{n}\n" for n in notes))
     return notes
 
 
@@ -946,7 +947,8 @@ def main(argv=None) -> None:
             run = json.loads((gdir / "run.json").read_text())
             if run["rc"] != 0 and run["rc"] != "timeout":
                 run["error"] = error_lines((gdir / "snakemake.log").read_text(errors="replace"))
-            notes[group.name] = []
+            kept = gdir / "damage_notes.txt"  # written by prepare
+            notes[group.name] = kept.read_text().splitlines() if kept.exists() else []
         else:
             notes[group.name] = [] if args.rerun_from else prepare(group, gdir, args.seed)
             run = run_group(gdir, workflow, args.cores, extra, args.timeout, args.rerun_from)
@@ -992,9 +994,10 @@ def main(argv=None) -> None:
                 first.get("first_run") or f"{first['command']} (workflow commit {first['commit']})"
             )
     if args.evaluate_only and (work / "info.json").exists():
+        stored = json.loads((work / "info.json").read_text())
         info = {
-            **json.loads((work / "info.json").read_text()),
-            "library": info["library"],
+            **stored,
+            "library": stored.get("library", info["library"]),  # what the runs' jobs imported
             "evaluated": f"{info['command']} on {info['date']}",
         }
     else:
