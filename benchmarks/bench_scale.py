@@ -389,6 +389,7 @@ def run_child(spec_path: Path) -> None:
     load_start = os.getloadavg()
     import open3d  # noqa: F401  (imports belong to the baseline, not to a stage)
     import pymeshlab  # noqa: F401
+    import trimesh  # noqa: F401  (the PLY reader imports it on first use)
     from threadpoolctl import threadpool_info
 
     from intrashape.artifacts import TemplateRecord
