@@ -417,11 +417,7 @@ def repair_samples(
                 if not _is_spot(lost, distances, ring_width):
                     reasons.add("doubtful_rim")
                 if len(lost):
-                    known = np.ones(m, bool)
-                    known[lost] = False
-                    points[lost] = harmonic_extension(points, known, graph)[lost]
-                    conf[lost] = 1.0
-                    method[lost] = 1 + FILLS.index("smooth")
+                    _bridge(points, conf, method, lost, graph)
                     repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
                 else:
                     repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
@@ -473,11 +469,7 @@ def repair_samples(
                 if len(held):
                     repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
                     conf[held] = 0.0
-                known = np.ones(m, bool)
-                known[lost] = False
-                points[lost] = harmonic_extension(points, known, graph)[lost]
-                conf[lost] = 1.0
-                method[lost] = 1 + FILLS.index("smooth")
+                _bridge(points, conf, method, lost, graph)
                 repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
                 continue
             fill = candidates[chosen]
@@ -528,6 +520,15 @@ def _far_from(fill, measured, keep_factor, worst, chosen, spread) -> tuple[float
     """
     deviation = float(np.linalg.norm(fill - measured, axis=1).mean())
     return deviation, deviation > keep_factor * max(worst.get(chosen, np.inf), spread)
+
+
+def _bridge(points, conf, method, lost, graph) -> None:
+    """Fill the ``lost`` points smoothly from all others (harmonic), in place, as repaired."""
+    known = np.ones(len(points), bool)
+    known[lost] = False
+    points[lost] = harmonic_extension(points, known, graph)[lost]
+    conf[lost] = 1.0
+    method[lost] = 1 + FILLS.index("smooth")
 
 
 def _is_spot(points, distances, width, largest: int = 200) -> bool:
