@@ -1,6 +1,7 @@
 """Known-answer tests of the per-region repair (intrashape.repair) on a seeded synthetic group."""
 
 import numpy as np
+import scipy.sparse as sp
 
 from intrashape.geometry.meshes import neighbour_graph
 from intrashape.repair import repair_samples, template_distances
@@ -494,3 +495,41 @@ def test_a_gap_no_fill_can_repair_simply_is_bridged_from_its_kept_flanks(rng):
     assert np.all((along > 0) & (along < 1)) and np.all(np.diff(along) > 0)
     assert np.allclose(out.points[gap], a + along[:, None] * (b - a), atol=1e-9)
     assert [(r.fill, r.missing) for r in out.regions] == [("kept", False), ("smooth", True)]
+
+
+def test_a_floating_piece_of_the_template_takes_the_group_estimate_not_zero(rng):
+    """A remeshed scan's template can hold floating triangles: pieces of the graph with no
+    rim. Missing beside a rim that fits badly, such a piece gets the smooth fill, which does
+    not exist there (the harmonic extension gives 0): the repair must not put it at the
+    origin, nor flag the sample for that non-fill's held-out error (about one radius)."""
+    grid, truth = bumpy_group(rng)
+    tri = np.array([[0.5, 0.5, 0.15], [0.55, 0.5, 0.15], [0.5, 0.55, 0.15]])  # hovering
+    truth = np.concatenate([truth, np.broadcast_to(tri, (len(truth), 3, 3))], axis=1)
+    truth[:, -3:, 2] += rng.normal(0, 0.002, (len(truth), 3))
+    m = truth.shape[1]
+    base = neighbour_graph(grid, k=8).tocoo()
+    rows = np.r_[base.row, [m - 3, m - 2, m - 1, m - 2, m - 1, m - 3]]
+    cols = np.r_[base.col, [m - 2, m - 1, m - 3, m - 3, m - 2, m - 1]]
+    graph = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, m))
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    observed[0, -3:] = False
+    P[0, -3:] = 0.0
+    near = np.r_[np.linalg.norm(grid - [0.5, 0.5], axis=1) < 0.45, np.zeros(3, bool)]
+    P[0, near, 2] += 0.3 * np.sin(9 * truth[0, near, 0])  # a rim that fits badly
+    A = mean_of_trusted(P, observed)
+    out = repair_samples(
+        P,
+        A,
+        observed,
+        np.zeros(P.shape[:2]),
+        [0],
+        graph=graph,
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.3),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )[0]
+    assert np.all(out.method[-3:] == 3)  # the doubtful rim's smooth fill...
+    assert np.abs(out.points[-3:] - truth[0, -3:]).max() < 0.02  # ...is the group's here
+    assert out.predicted_error < 0.05 and out.reliable, (out.predicted_error, out.reasons)

@@ -17,7 +17,8 @@ when it is held out of the group's intact samples:
     aligned, articulation-tolerant estimate from the same group;
 ``"smooth"``
     the harmonic (graph-Laplace) interpolation from the rim: what a hole-filling method
-    without the group would do.
+    without the group would do (on a piece of the template graph with no measured point,
+    such as a floating triangle of a remeshed scan, there is no rim: the group's estimate).
 
 The held-out copies of all the targets' regions are validated together: one restoration of
 the group hides a region in each of many samples at once (a sample holds out one region, and no
@@ -64,7 +65,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from intrashape.geometry.curves import contour_arclength
-from intrashape.geometry.meshes import harmonic_extension
+from intrashape.geometry.meshes import harmonic_extension, unanchored_nodes
 from intrashape.geometry.polygons import is_simple_polygon
 from intrashape.geometry.transforms import fit_similarity
 from intrashape.merge import blend
@@ -250,9 +251,10 @@ def _candidates(P, A, trusted, j, region, ring, graph):
     known = trusted[j].copy()
     known[region] = False
     replace = (~known).astype(float)
+    group = blend(P[j], A[j], replace, graph)
     out = {
-        "group": blend(P[j], A[j], replace, graph),
-        "smooth": np.where(known[:, None], P[j], harmonic_extension(P[j], known, graph)),
+        "group": group,
+        "smooth": np.where(known[:, None], P[j], _smooth_fill(P[j], known, graph, group)),
     }
     local = _local_fill(P, trusted, j, region, ring)
     spread = ring_error = float("inf")
@@ -391,7 +393,7 @@ def repair_samples(
             # the outline to keep simple: missing points bridged smoothly until repaired (the
             # substituted values of a gap say nothing)
             points = np.where(
-                observed[j][:, None], points, harmonic_extension(points, observed[j], graph)
+                observed[j][:, None], points, _smooth_fill(points, observed[j], graph, A[j])
             )
         simple = P.shape[2] == 2 and is_simple_polygon(points)
         for r, (region, missing, ring, _) in enumerate(plans[j]):
@@ -417,7 +419,7 @@ def repair_samples(
                 if not _is_spot(lost, distances, ring_width):
                     reasons.add("doubtful_rim")
                 if len(lost):
-                    _bridge(points, conf, method, lost, graph)
+                    _bridge(points, conf, method, lost, graph, A[j])
                     repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
                 else:
                     repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
@@ -469,7 +471,7 @@ def repair_samples(
                 if len(held):
                     repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
                     conf[held] = 0.0
-                _bridge(points, conf, method, lost, graph)
+                _bridge(points, conf, method, lost, graph, A[j])
                 repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
                 continue
             fill = candidates[chosen]
@@ -500,7 +502,7 @@ def repair_samples(
         if not all(
             np.isfinite(r.errors.get(r.fill, np.nan))
             and min(r.errors.get("group", np.inf), r.errors.get("local", np.inf))
-            < r.errors.get("smooth", np.inf)
+            <= r.errors.get("smooth", np.inf)  # equal where no rim: smooth is the group's
             for r in missing_regions
         ):
             reasons.add("no_better_than_smooth")
@@ -522,11 +524,23 @@ def _far_from(fill, measured, keep_factor, worst, chosen, spread) -> tuple[float
     return deviation, deviation > keep_factor * max(worst.get(chosen, np.inf), spread)
 
 
-def _bridge(points, conf, method, lost, graph) -> None:
-    """Fill the ``lost`` points smoothly from all others (harmonic), in place, as repaired."""
+def _smooth_fill(values, known, graph, fallback) -> np.ndarray:
+    """Harmonic extension of ``values`` from the ``known`` points over the template graph.
+
+    A piece of the graph holding no known point (a floating triangle of a mesh template) has
+    nothing to interpolate from: it takes ``fallback`` (the group's low-rank estimate) there.
+    """
+    out = harmonic_extension(values, known, graph)
+    loose = unanchored_nodes(graph, known)
+    out[loose] = fallback[loose]
+    return out
+
+
+def _bridge(points, conf, method, lost, graph, fallback) -> None:
+    """Fill the ``lost`` points smoothly from all others, in place, as repaired."""
     known = np.ones(len(points), bool)
     known[lost] = False
-    points[lost] = harmonic_extension(points, known, graph)[lost]
+    points[lost] = _smooth_fill(points, known, graph, fallback)[lost]
     conf[lost] = 1.0
     method[lost] = 1 + FILLS.index("smooth")
 
