@@ -65,7 +65,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from intrashape.geometry.curves import contour_arclength
-from intrashape.geometry.meshes import harmonic_extension, unanchored_nodes
+from intrashape.geometry.meshes import harmonic_extension
 from intrashape.geometry.polygons import is_simple_polygon
 from intrashape.geometry.transforms import fit_similarity
 from intrashape.merge import blend
@@ -254,7 +254,7 @@ def _candidates(P, A, trusted, j, region, ring, graph):
     group = blend(P[j], A[j], replace, graph)
     out = {
         "group": group,
-        "smooth": np.where(known[:, None], P[j], _smooth_fill(P[j], known, graph, group)),
+        "smooth": np.where(known[:, None], P[j], harmonic_extension(P[j], known, graph, group)),
     }
     local = _local_fill(P, trusted, j, region, ring)
     spread = ring_error = float("inf")
@@ -393,7 +393,7 @@ def repair_samples(
             # the outline to keep simple: missing points bridged smoothly until repaired (the
             # substituted values of a gap say nothing)
             points = np.where(
-                observed[j][:, None], points, _smooth_fill(points, observed[j], graph, A[j])
+                observed[j][:, None], points, harmonic_extension(points, observed[j], graph, A[j])
             )
         simple = P.shape[2] == 2 and is_simple_polygon(points)
         for r, (region, missing, ring, _) in enumerate(plans[j]):
@@ -524,23 +524,15 @@ def _far_from(fill, measured, keep_factor, worst, chosen, spread) -> tuple[float
     return deviation, deviation > keep_factor * max(worst.get(chosen, np.inf), spread)
 
 
-def _smooth_fill(values, known, graph, fallback) -> np.ndarray:
-    """Harmonic extension of ``values`` from the ``known`` points over the template graph.
-
-    A piece of the graph holding no known point (a floating triangle of a mesh template) has
-    nothing to interpolate from: it takes ``fallback`` (the group's low-rank estimate) there.
-    """
-    out = harmonic_extension(values, known, graph)
-    loose = unanchored_nodes(graph, known)
-    out[loose] = fallback[loose]
-    return out
-
-
 def _bridge(points, conf, method, lost, graph, fallback) -> None:
-    """Fill the ``lost`` points smoothly from all others, in place, as repaired."""
+    """Fill the ``lost`` points smoothly from all others, in place, as repaired.
+
+    A piece of the template graph with no other point (a floating triangle of a mesh
+    template) has nothing to interpolate from: it takes ``fallback`` (the group's estimate).
+    """
     known = np.ones(len(points), bool)
     known[lost] = False
-    points[lost] = _smooth_fill(points, known, graph, fallback)[lost]
+    points[lost] = harmonic_extension(points, known, graph, fallback)[lost]
     conf[lost] = 1.0
     method[lost] = 1 + FILLS.index("smooth")
 

@@ -493,7 +493,9 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     return Surface(v, f)
 
 
-def harmonic_extension(values: np.ndarray, known: np.ndarray, graph) -> np.ndarray:
+def harmonic_extension(
+    values: np.ndarray, known: np.ndarray, graph, fallback: np.ndarray | None = None
+) -> np.ndarray:
     """Extend values from known nodes of a graph to the others by the graph-Laplace equation.
 
     Parameters
@@ -503,27 +505,35 @@ def harmonic_extension(values: np.ndarray, known: np.ndarray, graph) -> np.ndarr
     known : (n_nodes,) bool array
     graph : (n_nodes, n_nodes) sparse matrix
         Symmetric adjacency (weights > 0 on edges).
+    fallback : (n_nodes, d) float array, optional
+        Values for the unknown nodes in a component without a known node (nothing to
+        interpolate from there); 0 if not given.
 
     Returns
     -------
     (n_nodes, d) float array
         ``values`` on the known nodes; on each unknown node the weighted mean of its
         neighbours (the discrete harmonic interpolant). Unknown nodes in a component without a
-        known node get 0.
+        known node get ``fallback`` (0 by default).
     """
     values = np.asarray(values, dtype=float)
     known = np.asarray(known, dtype=bool)
     out = np.where(known[:, None], values, 0.0)
     unknown = np.flatnonzero(~known)
-    if len(unknown) == 0 or not known.any():
+    if len(unknown) == 0:
         return out
     graph = sparse.csr_matrix(graph)
+    # a component of unknown nodes that touches no known node has no boundary values
+    loose = unanchored_nodes(graph, known)
+    if fallback is not None:
+        out[loose] = np.asarray(fallback, dtype=float)[loose]
+    if not known.any():
+        return out
     laplacian = (sparse.diags(np.asarray(graph.sum(axis=1)).ravel()) - graph).tocsr()
     l_uu = laplacian[unknown][:, unknown]
     l_uk = laplacian[unknown][:, np.flatnonzero(known)]
     rhs = -(l_uk @ values[known])
-    # a component of unknown nodes that touches no known node has no boundary values: 0 there
-    sub = np.flatnonzero(~unanchored_nodes(graph, known)[unknown])
+    sub = np.flatnonzero(~loose[unknown])
     if len(sub):
         solved = spsolve(l_uu[sub][:, sub].tocsc(), rhs[sub])
         out[unknown[sub]] = np.asarray(solved).reshape(len(sub), -1)
