@@ -11,11 +11,19 @@ import os
 import numpy as np
 import pytest
 from conftest import FACES, ROOT
+from scipy.sparse.csgraph import connected_components
 
 from intrashape import restore
 from intrashape.artifacts import MatchRecord, NormalizedShape
 from intrashape.configcheck import MIN_GROUP, ConfigError, check_config, check_settings
-from intrashape.geometry.meshes import cluster_vertices, nonmanifold_edges, remesh_uniform
+from intrashape.geometry.meshes import (
+    DEBRIS_VERTICES,
+    cluster_vertices,
+    drop_debris,
+    mesh_graph,
+    nonmanifold_edges,
+    remesh_uniform,
+)
 from intrashape.io import ShapeError, read_shape, write_contour_csv, write_mesh, write_shape
 from intrashape.io.writers import ORIGIN_KEY
 from intrashape.rpca import masked_rpca
@@ -58,6 +66,28 @@ def test_remesh_of_a_clustered_scan_gives_the_configured_size(clustered_scan, n_
     out = remesh_uniform(clustered_scan.points, clustered_scan.faces, n_points)
     assert abs(len(out.points) - n_points) <= 0.05 * n_points
     assert nonmanifold_edges(out.faces) == 0
+    # the repair of its non-manifold edges cuts tens of loose triangles off the scan (15 % of
+    # the template at 400 points before they were dropped): a template point there has no rim
+    _, label = connected_components(mesh_graph(out.points, out.faces), directed=False)
+    sizes = np.bincount(label)
+    assert sizes.min() >= DEBRIS_VERTICES
+    assert sizes.max() >= 0.97 * len(out.points)
+
+
+def test_loose_triangles_are_dropped_and_the_mesh_is_kept_exactly():
+    face = read_shape(FACES / "f18.ply")
+    n = len(face.points)
+    loose = face.points[:7] + [0.0, 0.0, 500.0]  # two loose triangles sharing a vertex, far off
+    points = np.vstack([face.points, loose])
+    faces = np.vstack([face.faces, n + np.array([[0, 1, 2], [2, 3, 4]]), [[n + 5, n + 6, 0]]])
+    kept_points, kept_faces = drop_debris(points, faces)
+    # the third loose triangle touches the face (vertex 0): it is part of it, and kept
+    np.testing.assert_array_equal(kept_points, np.vstack([face.points, loose[5:]]))
+    np.testing.assert_array_equal(kept_faces[: len(face.faces)], face.faces)
+    np.testing.assert_array_equal(kept_faces[len(face.faces) :], [[n, n + 1, 0]])
+    # all pieces small: nothing to tell debris from, unchanged
+    tiny_points, tiny_faces = drop_debris(loose[:5], np.array([[0, 1, 2], [2, 3, 4]]))
+    assert len(tiny_points) == 5 and len(tiny_faces) == 2
 
 
 # ---------------------------------------------------------------- 5. masked_rpca

@@ -20,6 +20,7 @@ __all__ = [
     "crop_mesh",
     "decimate_quadric",
     "densify_surface",
+    "drop_debris",
     "harmonic_extension",
     "mesh_area",
     "mesh_graph",
@@ -372,13 +373,17 @@ def _matrices(ms):
 
 
 def _repair(points, faces):
-    """Drop duplicate triangles and faces on edges of more than two, split pinched vertices."""
+    """Drop duplicate triangles and faces on edges of more than two, split pinched vertices.
+
+    Removing the faces of non-manifold edges cuts small pieces off a vertex-clustered scan
+    (tens of loose triangles); they are dropped (:func:`drop_debris`).
+    """
     ms = _meshset(points, faces)
     ms.meshing_remove_duplicate_faces()
     ms.meshing_repair_non_manifold_edges(method=0)
     ms.meshing_repair_non_manifold_vertices()
     ms.meshing_remove_unreferenced_vertices()
-    return _matrices(ms)
+    return drop_debris(*_matrices(ms))
 
 
 def _manifold_input(points, faces, n_points):
@@ -423,6 +428,35 @@ def _decimate_to(points, faces, n_points):
 #: which :func:`remesh_uniform` corrects the count (and, failing that, raises).
 REMESH_TOLERANCE = 0.05
 
+#: Connected pieces of fewer vertices are debris that :func:`remesh_uniform` removes.
+DEBRIS_VERTICES = 10
+
+
+def drop_debris(points: np.ndarray, faces: np.ndarray, *, smallest: int = DEBRIS_VERTICES):
+    """Remove the connected pieces of a mesh that have fewer than ``smallest`` vertices.
+
+    Decimating a repaired non-manifold mesh (a vertex-clustered scan) and remeshing it cut
+    isolated triangles off thin parts. Such a piece carries no shape, and in the template it
+    is a region without a rim: nothing measured around it to restore it from. A mesh whose
+    pieces are all that small is returned unchanged.
+
+    Parameters
+    ----------
+    points : (n, dim) float array
+    faces : (n_faces, 3) int array
+    smallest : int
+
+    Returns
+    -------
+    points : (n_kept, dim) float array
+    faces : (n_faces_kept, 3) int array, re-indexed
+    """
+    _, label = connected_components(mesh_graph(points, faces), directed=False)
+    keep = np.bincount(label)[label] >= smallest
+    if keep.all() or not keep.any():
+        return points, faces
+    return crop_mesh(points, faces, keep)
+
 
 def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surface:
     r"""Isotropic remeshing of a triangle mesh to about ``n_points`` evenly spread vertices.
@@ -438,7 +472,9 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     scan leaves them) is first repaired and decimated without topology preservation. Should
     the remeshed count still differ from ``n_points`` by more than ``REMESH_TOLERANCE`` (5 %),
     e.g. on a very noisy surface where isotropic remeshing keeps splitting, the result is
-    decimated by quadric edge collapse to the target.
+    decimated by quadric edge collapse to the target. Pieces of fewer than
+    ``DEBRIS_VERTICES`` vertices that the decimation or remeshing cut off are removed
+    (:func:`drop_debris`).
 
     Parameters
     ----------
@@ -484,6 +520,7 @@ def remesh_uniform(points: np.ndarray, faces: np.ndarray, n_points: int) -> Surf
     v, f = best
     if len(v) > (1 + REMESH_TOLERANCE) * n_points:
         v, f = _decimate_to(v, f, n_points)
+    v, f = drop_debris(v, f)
     if abs(len(v) - n_points) > 2 * REMESH_TOLERANCE * n_points:
         raise ValueError(
             f"remeshing gave {len(v)} vertices for the {n_points} asked (input: {len(points)} "
