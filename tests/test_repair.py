@@ -533,3 +533,39 @@ def test_a_floating_piece_of_the_template_takes_the_group_estimate_not_zero(rng)
     assert np.all(out.method[-3:] == 3)  # the doubtful rim's smooth fill...
     assert np.abs(out.points[-3:] - truth[0, -3:]).max() < 0.02  # ...is the group's here
     assert out.predicted_error < 0.05 and out.reliable, (out.predicted_error, out.reasons)
+
+
+def test_a_shape_that_several_samples_share_is_kept_and_a_unique_corruption_replaced(rng):
+    """Three of twelve samples share a raised patch (a variant of the class, screened as
+    corrupt in each, since the group model follows the other nine); one more sample has a
+    raised patch of its own elsewhere. The shared shape is a sample's measurement that
+    another sample of the group holds: kept in all three. The unique one is replaced."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    shared = np.linalg.norm(grid - [0.6, 0.6], axis=1) < 0.25
+    unique = np.linalg.norm(grid - [-0.6, -0.6], axis=1) < 0.25
+    for j in (1, 2, 3):
+        P[j, shared, 2] += 0.8
+        confidence[j, shared] = 1.0
+    P[4, unique, 2] += 0.8
+    confidence[4, unique] = 1.0
+    out = repair_samples(
+        P,
+        mean_of_trusted(P, observed & (confidence < 0.5)),
+        observed,
+        confidence,
+        [1, 2, 3, 4],
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    for j in (1, 2, 3):
+        assert [r.fill for r in out[j].regions] == ["kept"], j
+        assert np.array_equal(out[j].points, P[j])
+    err4 = np.linalg.norm(out[4].points[unique] - truth[4, unique], axis=1).mean()
+    assert err4 < 0.05, err4
+    assert out[4].regions[0].fill != "kept"

@@ -214,6 +214,27 @@ def _ring(region, trusted, distances, width) -> np.ndarray:
     return np.flatnonzero(ring)
 
 
+def _aligned(P, available, j, region, ring) -> tuple[np.ndarray, np.ndarray]:
+    """The other samples' region, each rigidly aligned (with scale) to sample j on the ring.
+
+    A sample takes part when ``available`` holds at least 95 % of the region and enough of
+    the ring. Returns the (k, len(region), dim) aligned regions and the k RMS residuals of
+    their ring fits.
+    """
+    dim = P.shape[2]
+    fills, errs = [], []
+    for k in range(len(P)):
+        ok = available[k, ring]
+        if k == j or ok.sum() < dim + 2 or available[k, region].mean() < 0.95:
+            continue
+        t = fit_similarity(P[k, ring[ok]], P[j, ring[ok]], estimate_scale=True)
+        errs.append(
+            float(np.sqrt(np.mean(np.sum((t.apply(P[k, ring[ok]]) - P[j, ring[ok]]) ** 2, 1))))
+        )
+        fills.append(t.apply(P[k, region]))
+    return np.asarray(fills).reshape(-1, len(region), dim), np.asarray(errs)
+
+
 def _local_fill(P, trusted, j, region, ring) -> tuple[np.ndarray, float, float] | None:
     """Weighted mean of the other samples' region, each aligned to sample j on the ring.
 
@@ -221,25 +242,28 @@ def _local_fill(P, trusted, j, region, ring) -> tuple[np.ndarray, float, float] 
     distance: how much the group agrees on what belongs there) and the median RMS residual
     of the ring fits (how well sample j's rim corresponds to the others').
     """
-    dim = P.shape[2]
-    fills, errs = [], []
-    for k in range(len(P)):
-        ok = trusted[k, ring]
-        if k == j or ok.sum() < dim + 2 or trusted[k, region].mean() < 0.95:
-            continue
-        t = fit_similarity(P[k, ring[ok]], P[j, ring[ok]], estimate_scale=True)
-        errs.append(
-            float(np.sqrt(np.mean(np.sum((t.apply(P[k, ring[ok]]) - P[j, ring[ok]]) ** 2, 1))))
-        )
-        fills.append(t.apply(P[k, region]))
-    if not fills:
+    fills, errs = _aligned(P, trusted, j, region, ring)
+    if not len(fills):
         return None
-    errs, fills = np.asarray(errs), np.asarray(fills)
     w = np.exp(-0.5 * (errs / max(float(np.median(errs)), 1e-12)) ** 2)
     w /= w.sum()
     mean = np.einsum("k,kmd->md", w, fills)
     spread = float(np.sqrt(np.einsum("k,km->", w, np.sum((fills - mean) ** 2, axis=2)) / len(mean)))
     return mean, spread, float(np.median(errs))
+
+
+def _nearest_sample(P, observed, j, region, ring, points) -> float:
+    """Smallest mean distance of sample j's ``points`` (of ``region``) to another's copy.
+
+    Every other sample that measured the region (screened as corrupt there or not: a shape
+    that a few samples share is doubted in each of them) is aligned to sample j on the ring
+    (:func:`_aligned`); inf when there is none.
+    """
+    fills, _ = _aligned(P, observed, j, region, ring)
+    if not len(fills):
+        return float("inf")
+    sel = np.isin(region, points)
+    return float(np.linalg.norm(fills[:, sel] - P[j, points], axis=2).mean(axis=1).min())
 
 
 def _candidates(P, A, trusted, j, region, ring, graph):
@@ -444,14 +468,14 @@ def repair_samples(
                 # replaced only when the group agrees on what belongs there and the
                 # measurement is far from it
                 grown = bool(trusted[j, region].any())  # grown over trusted points
+                factor = keep_factor * (grown_factor if grown else 1.0)
                 deviation, far = _far_from(
-                    candidates[chosen][region],
-                    P[j, region],
-                    keep_factor * (grown_factor if grown else 1.0),
-                    worst,
-                    chosen,
-                    spread,
+                    candidates[chosen][region], P[j, region], factor, worst, chosen, spread
                 )
+                # a shape that another sample of the group has is no corruption
+                far = far and not _nearest_sample(
+                    P, observed, j, region, ring, region
+                ) <= deviation / keep_factor
                 if far and guess:
                     reasons.add("max_error")
                 if not far or guess:
@@ -484,6 +508,9 @@ def repair_samples(
                 deviation, far = _far_from(
                     fill[held], P[j, held], keep_factor, worst, chosen, spread
                 )
+                far = far and not _nearest_sample(
+                    P, observed, j, region, ring, held
+                ) <= deviation / keep_factor
                 if not far:
                     kept = _fill_missing(
                         P, A, mine, j, lost, held, chosen, graph, distances, ring_width
