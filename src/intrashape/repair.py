@@ -28,7 +28,12 @@ the regions a sample must validate, not with the regions of the group.
 A corrupted region is replaced only when the group agrees on what belongs there and the
 measurement is reliably far from it: its deviation from the best fill must exceed
 ``keep_factor`` times both the fill's largest validated error and the spread of the locally
-aligned samples over the region; otherwise the measurement is kept. The measured points of a
+aligned samples over the region; otherwise the measurement is kept. It is kept too when
+another sample of the group holds a shape like it: when some other sample that measured the
+region, aligned on the rim, is ``keep_factor`` times closer to the measurement than the fill
+is (a variant of the class that a few samples share, such as a bent bone or a concave rim,
+which screening doubts in each of them because the group model follows the others; a bite or
+a refill is a shape of its own). The measured points of a
 region that also holds missing points (the flanks of a gap, which screening often doubts
 because of the gap beside them or a correspondence slid along it) are judged the same way:
 kept unless the fill is reliably far from them, and then only the missing points are filled,
@@ -335,7 +340,9 @@ def repair_samples(
         Intact samples whose copy of the region is held out to validate the fills.
     keep_factor : float
         A corrupted region is kept as measured unless its deviation from the best fill
-        exceeds this many times that fill's largest validated error and the local spread.
+        exceeds this many times that fill's largest validated error and the local spread,
+        and no other sample (aligned on the rim) is this many times closer to it than the
+        fill is.
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
