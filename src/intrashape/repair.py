@@ -480,9 +480,11 @@ def repair_samples(
                     candidates[chosen][region], P[j, region], factor, worst, chosen, spread
                 )
                 # a shape that another sample of the group has is no corruption
-                far = far and not _nearest_sample(
-                    P, observed, j, region, ring, region
-                ) <= deviation / keep_factor
+                far = (
+                    far
+                    and not _nearest_sample(P, observed, j, region, ring, region)
+                    <= deviation / keep_factor
+                )
                 if far and guess:
                     reasons.add("max_error")
                 if not far or guess:
@@ -515,9 +517,11 @@ def repair_samples(
                 deviation, far = _far_from(
                     fill[held], P[j, held], keep_factor, worst, chosen, spread
                 )
-                far = far and not _nearest_sample(
-                    P, observed, j, region, ring, held
-                ) <= deviation / keep_factor
+                far = (
+                    far
+                    and not _nearest_sample(P, observed, j, region, ring, held)
+                    <= deviation / keep_factor
+                )
                 if not far:
                     kept = _fill_missing(
                         P, A, mine, j, lost, held, chosen, graph, distances, ring_width
