@@ -111,7 +111,7 @@ def test_common_frame_undoes_known_similarities():
     np.testing.assert_allclose(to_template.P[0], base, atol=1e-10)
     np.testing.assert_allclose(to_template.scales, 1 / 3, rtol=1e-2)
     D = rms_distance_matrix(to_template.P)
-    assert D[0, 1] == pytest.approx(0, abs=1e-10)
+    assert D[0, 1] == pytest.approx(0, abs=1e-8)  # a distance from squared norms: ~sqrt(eps)
     # 5 of 50 points moved by 0.1; the fit absorbs a little of it
     assert 0.85 * 0.1 * np.sqrt(5 / 50) < D[0, 2] <= 0.1 * np.sqrt(5 / 50)
     gpa = common_frame(moved)
