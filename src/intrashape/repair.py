@@ -475,15 +475,18 @@ def repair_samples(
                 # replaced only when the group agrees on what belongs there and the
                 # measurement is far from it
                 grown = bool(trusted[j, region].any())  # grown over trusted points
-                factor = keep_factor * (grown_factor if grown else 1.0)
-                deviation, far = _far_from(
-                    candidates[chosen][region], P[j, region], factor, worst, chosen, spread
-                )
-                # a shape that another sample of the group has is no corruption
-                far = (
-                    far
-                    and not _nearest_sample(P, observed, j, region, ring, region)
-                    <= deviation / keep_factor
+                deviation, far = _replaceable(
+                    P,
+                    observed,
+                    j,
+                    region,
+                    ring,
+                    region,
+                    candidates[chosen],
+                    keep_factor * (grown_factor if grown else 1.0),
+                    keep_factor,
+                    worst.get(chosen, np.inf),
+                    spread,
                 )
                 if far and guess:
                     reasons.add("max_error")
@@ -514,13 +517,18 @@ def repair_samples(
                 # off because of the gap next to them or of a slid correspondence) are judged
                 # like a corruption: kept unless the fill is reliably far from them, and the
                 # missing points are then filled to meet them.
-                deviation, far = _far_from(
-                    fill[held], P[j, held], keep_factor, worst, chosen, spread
-                )
-                far = (
-                    far
-                    and not _nearest_sample(P, observed, j, region, ring, held)
-                    <= deviation / keep_factor
+                deviation, far = _replaceable(
+                    P,
+                    observed,
+                    j,
+                    region,
+                    ring,
+                    held,
+                    fill,
+                    keep_factor,
+                    keep_factor,
+                    worst.get(chosen, np.inf),
+                    spread,
                 )
                 if not far:
                     kept = _fill_missing(
@@ -552,14 +560,23 @@ def repair_samples(
     return out
 
 
-def _far_from(fill, measured, keep_factor, worst, chosen, spread) -> tuple[float, bool]:
-    """Mean distance of a fill from the measurement, and whether it is reliably far.
+def _replaceable(
+    P, observed, j, region, ring, points, fill, factor, keep_factor, worst, spread
+) -> tuple[float, bool]:
+    """Mean distance of a fill from sample j's measured ``points``, and whether to replace them.
 
-    Reliably far: more than ``keep_factor`` times both the fill's largest validated error
-    (``worst[chosen]``, inf if it has none) and the spread of the locally aligned samples.
+    Replaced when reliably far from the fill, by more than ``factor`` times both the fill's
+    largest validated error (``worst``) and the spread of the locally aligned samples, and
+    when no other sample holds a shape like them: none that measured the region, aligned on
+    the ring, lies within the deviation over ``keep_factor`` (:func:`_nearest_sample`,
+    computed only for a measurement that is far).
     """
-    deviation = float(np.linalg.norm(fill - measured, axis=1).mean())
-    return deviation, deviation > keep_factor * max(worst.get(chosen, np.inf), spread)
+    deviation = float(np.linalg.norm(fill[points] - P[j, points], axis=1).mean())
+    far = deviation > factor * max(worst, spread)
+    shared = (
+        far and _nearest_sample(P, observed, j, region, ring, points) <= deviation / keep_factor
+    )
+    return deviation, far and not shared
 
 
 def _bridge(points, conf, method, lost, graph, fallback) -> None:
