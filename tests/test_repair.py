@@ -121,6 +121,47 @@ def test_a_group_fill_validated_worse_than_max_error_is_not_used(rng):
     assert default.reliable
 
 
+def test_an_unreliable_sample_keeps_its_measurements_and_still_fills_what_is_missing(rng):
+    """A sample with a missing bump top (whose fills validate worse than ``max_error``: it is
+    flagged) and a gross corruption elsewhere. Reliable, the corruption is replaced; flagged,
+    the evidence against a measurement is not trusted: it is kept exactly as measured, and
+    the missing top is still filled (smoothly, as for any guess)."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    centre = np.linalg.norm(grid, axis=1) < 0.35
+    side = np.linalg.norm(grid - [0.6, 0.6], axis=1) < 0.25
+    observed[0, centre] = False
+    P[0, centre] = 0.0
+    P[0, side, 2] += 0.8
+    confidence[0, side] = 1.0
+    options = dict(
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    loose = repair_samples(P, A, observed, confidence, [0], max_error=np.inf, **options)[0]
+    assert loose.reliable
+    assert np.all(loose.method[side] > 0)  # the corruption replaced ...
+    assert np.linalg.norm(loose.points[side] - truth[0, side], axis=1).mean() < 0.05
+    strict = repair_samples(
+        P, A, observed, confidence, [0], max_error=loose.predicted_error / 2, **options
+    )[0]
+    assert strict.reasons == ("max_error",)
+    assert np.array_equal(strict.points[observed[0]], P[0, observed[0]])  # ... now kept
+    assert np.all(strict.method[observed[0]] == 0) and np.all(strict.method[centre] == 3)
+    assert np.all(strict.confidence[side] == 0)
+    kept = [r for r in strict.regions if not r.missing]
+    assert any(np.array_equal(np.sort(r.points), np.flatnonzero(side)) for r in kept)
+    # the missing top is filled from its rim, not left at the substituted zeros
+    err = np.linalg.norm(strict.points[centre] - truth[0, centre], axis=1).mean()
+    assert err < 0.5 * np.linalg.norm(P[0, centre] - truth[0, centre], axis=1).mean(), err
+
+
 def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
     grid, truth = bumpy_group(rng)
     P = truth.copy()

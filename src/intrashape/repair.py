@@ -411,8 +411,9 @@ def repair_samples(
     held_out = {}
     for (j, r, _), score in zip(checks, scores, strict=True):
         held_out.setdefault((j, r), []).append(score)
-    out = {}
-    for j in targets:
+
+    def repaired(j: int, keep_measured: bool) -> SampleRepair:
+        """Sample j repaired; with ``keep_measured`` no measured point is replaced."""
         mine = trusted.copy()  # the group's trust with sample j's own
         mine[j] = own[j]
         points = P[j].copy()
@@ -434,6 +435,10 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             errors, worst, ring_typical = _summarise(held_out.get((j, r), []))
+            if keep_measured and not missing:
+                repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
+                conf[region] = 0.0
+                continue
             candidates, spread, ring_error = _candidates(P, A, mine, j, region, ring, graph)
             order = sorted(
                 (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
@@ -517,18 +522,22 @@ def repair_samples(
                 # off because of the gap next to them or of a slid correspondence) are judged
                 # like a corruption: kept unless the fill is reliably far from them, and the
                 # missing points are then filled to meet them.
-                deviation, far = _replaceable(
-                    P,
-                    observed,
-                    j,
-                    region,
-                    ring,
-                    held,
-                    fill,
-                    keep_factor,
-                    keep_factor,
-                    worst.get(chosen, np.inf),
-                    spread,
+                deviation, far = (
+                    (float("nan"), False)
+                    if keep_measured
+                    else _replaceable(
+                        P,
+                        observed,
+                        j,
+                        region,
+                        ring,
+                        held,
+                        fill,
+                        keep_factor,
+                        keep_factor,
+                        worst.get(chosen, np.inf),
+                        spread,
+                    )
                 )
                 if not far:
                     kept = _fill_missing(
@@ -536,10 +545,18 @@ def repair_samples(
                     )
                     trial = points.copy()
                     trial[lost] = kept[lost]
-                    if not simple or is_simple_polygon(trial):
+                    bridged = simple and not is_simple_polygon(trial)
+                    if not bridged or keep_measured:
                         repairs.append(RegionRepair(held, False, "kept", errors, worst, deviation))
                         conf[held] = 0.0
                         region, fill = lost, kept
+                    if bridged and keep_measured:
+                        # the measured flanks stay: the missing points are bridged from them
+                        if not _is_spot(lost, distances, ring_width):
+                            reasons.add("bridged")
+                        _bridge(points, conf, method, lost, graph, A[j])
+                        repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+                        continue
             points[region] = fill[region]
             conf[region] = 1.0
             method[region] = 1 + FILLS.index(chosen)
@@ -556,7 +573,27 @@ def repair_samples(
         if not predicted <= max_error:
             reasons.add("max_error")
         order = [k for k in UNRELIABLE if k in reasons]
-        out[int(j)] = SampleRepair(points, conf, method, repairs, predicted, tuple(order))
+        return SampleRepair(points, conf, method, repairs, predicted, tuple(order))
+
+    out = {}
+    for j in targets:
+        rep = repaired(j, False)
+        if rep.reasons and np.any((rep.method > 0) & observed[j]):
+            # An unreliable sample's measurements are not overruled: the evidence against
+            # them (screening, fills validated on other samples) rests on the correspondence
+            # that made the sample unreliable. Its missing parts are still filled, and it
+            # keeps the reasons found with its measurements replaced.
+            again = repaired(j, True)
+            reasons = set(rep.reasons) | set(again.reasons)
+            rep = SampleRepair(
+                again.points,
+                again.confidence,
+                again.method,
+                again.regions,
+                again.predicted_error,
+                tuple(k for k in UNRELIABLE if k in reasons),
+            )
+        out[j] = rep
     return out
 
 
