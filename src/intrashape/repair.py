@@ -57,7 +57,13 @@ restoration. The validated error is reported: a sample whose missing part the gr
 no better than a smooth fill, or could not be validated on, or one of whose fills validated
 with an error above ``max_error`` (a tenth of the RMS radius by default: the fill is a guess
 of that size, however much better than a smooth fill it is), is flagged as not reliably
-restored.
+restored. A sample so flagged keeps all its measured points: it is repaired again with its
+corrupted regions and a gap's doubted flanks kept as measured and only its missing points
+filled (to meet them; bridged smoothly where a fill would make a 2D outline self-intersect).
+The evidence that would overrule a measurement (screening against the group, fills validated
+on other samples) rests on the correspondence that the flag doubts; measured on the
+generalization benchmark and the demos, every flagged sample whose measured points had been
+replaced came out worse than its damaged input.
 """
 
 from __future__ import annotations
@@ -188,7 +194,8 @@ class SampleRepair:
         a missing region's best group-based fill validated no better than a smooth fill or
         could not be validated; ``"max_error"``, a group-based fill validated farther from the
         truth than ``max_error`` of :func:`repair_samples` (and was not used) or
-        ``predicted_error`` exceeds it.
+        ``predicted_error`` exceeds it. A sample with a reason has every measured point kept
+        (``method`` 0 wherever it was observed).
     """
 
     points: np.ndarray
