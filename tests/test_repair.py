@@ -162,6 +162,34 @@ def test_an_unreliable_sample_keeps_its_measurements_and_still_fills_what_is_mis
     assert err < 0.5 * np.linalg.norm(P[0, centre] - truth[0, centre], axis=1).mean(), err
 
 
+def test_a_corruption_over_a_third_of_the_shape_is_no_local_damage_and_is_kept(rng):
+    """Eq. 15's E is sparse: a sample that departs from the group over a third of its points
+    (a failed match or another shape) keeps its measurement by default (``largest`` = a
+    quarter); the same region is replaced when a larger share is allowed."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    big = np.linalg.norm(grid - [0.5, 0.5], axis=1) < 0.75
+    assert 0.3 < big.mean() < 0.4
+    P[0, big, 2] += 0.8
+    confidence[0, big] = 1.0
+    options = dict(
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    default = repair_samples(P, A, observed, confidence, [0], **options)[0]
+    assert [r.fill for r in default.regions] == ["kept"] and default.reliable
+    assert np.array_equal(default.points, P[0]) and np.all(default.method == 0)
+    allowed = repair_samples(P, A, observed, confidence, [0], largest=0.5, **options)[0]
+    assert [r.fill for r in allowed.regions] == ["group"]
+    assert np.linalg.norm(allowed.points[big] - truth[0, big], axis=1).mean() < 0.05
+
+
 def test_a_doubtful_rim_keeps_the_measurement_and_says_so(rng):
     grid, truth = bumpy_group(rng)
     P = truth.copy()

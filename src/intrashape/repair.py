@@ -25,8 +25,13 @@ the group hides a region in each of many samples at once (a sample holds out one
 point is hidden in more than a quarter of the group), so the number of restorations grows with
 the regions a sample must validate, not with the regions of the group.
 
-A corrupted region is replaced only when the group agrees on what belongs there and the
-measurement is reliably far from it: its deviation from the best fill must exceed
+A corrupted region of more than a quarter of the template points (``largest``) is kept as
+measured: Eq. 15's corruption E is sparse, and a sample that departs from the group over so
+much of its shape is another shape or a failed match, not a local damage (on the
+generalization benchmark the one such region that was replaced, a Kimia face's bite grown to
+40 % of its outline, came out 2.7 times farther from the truth than the damaged input).
+Any other corrupted region is replaced only when the group agrees on what belongs there and
+the measurement is reliably far from it: its deviation from the best fill must exceed
 ``keep_factor`` times both the fill's largest validated error and the spread of the locally
 aligned samples over the region; otherwise the measurement is kept. It is kept too when
 another sample of the group holds a shape like it: when some other sample that measured the
@@ -317,6 +322,7 @@ def repair_samples(
     ring_factor: float = 2.0,
     grown_factor: float = 2.0,
     min_region: int = 3,
+    largest: float = 0.25,
     max_error: float = 0.1,
     seed: int = 0,
 ) -> dict[int, SampleRepair]:
@@ -360,6 +366,11 @@ def repair_samples(
     min_region : int
         Corrupted (not missing) regions of fewer points are kept as measured without
         validation.
+    largest : float
+        Corrupted (not missing) regions of more than this share of the template points are
+        kept as measured without validation: Eq. 15's corruption E is sparse, and a sample
+        that departs from the group over so much of its shape is another shape or a failed
+        match, not a local damage. The same share bounds the growth of corrupted regions.
     max_error : float
         A group-based fill (``"group"`` or ``"local"``) that validated with a larger error
         (units of the points: template RMS radii; ``restore.max_predicted_error``) is not
@@ -395,10 +406,11 @@ def repair_samples(
             n_validation,
             min_region,
             np.random.default_rng([seed, j]),
+            largest=largest,
         )
         for region in _regions(~own[j], graph):
             missing = bool((~observed[j, region]).any())
-            if not missing and len(region) < min_region:
+            if not missing and not min_region <= len(region) <= largest * m:
                 plans[j].append((region, missing, None, []))
                 continue
             ring = _ring(region, own[j], distances, ring_width)
@@ -437,7 +449,8 @@ def repair_samples(
         simple = P.shape[2] == 2 and is_simple_polygon(points)
         for r, (region, missing, ring, _) in enumerate(plans[j]):
             if ring is None:
-                # a doubtful point or two is no region to judge: kept as measured
+                # a doubtful point or two is no region to judge, nor is most of the shape:
+                # kept as measured
                 repairs.append(RegionRepair(region, False, "kept", {}, {}, float("nan")))
                 conf[region] = 0.0
                 continue
