@@ -67,8 +67,8 @@ corrupted regions and a gap's doubted flanks kept as measured and only its missi
 filled (to meet them; bridged smoothly where a fill would make a 2D outline self-intersect).
 The evidence that would overrule a measurement (screening against the group, fills validated
 on other samples) rests on the correspondence that the flag doubts; measured on the
-generalization benchmark and the demos, every flagged sample whose measured points had been
-replaced came out worse than its damaged input.
+generalization benchmark and the demos, six of the seven flagged samples whose measured
+points had been replaced came out worse than their damaged inputs (1.04-5.1 times).
 """
 
 from __future__ import annotations
