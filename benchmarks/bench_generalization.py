@@ -701,7 +701,7 @@ def class_table(rows: pd.DataFrame, runs: dict) -> pd.DataFrame:
                 f"{fmt(intact['intact_dist'].median(), True)} %"
             )
         rec["intact null %"] = fmt(intact["null_fraction"].mean(), True)
-        rec["flagged"] = int((g["flags"] != "").sum())
+        rec["flagged"] = int((g["flags"].fillna("") != "").sum())  # NaN: read back from a TSV
         tpl = g[g["template"]]
         rec["template"] = (
             f"{tpl['sample'].iloc[0]}{'*' if tpl['damage'].iloc[0] != 'intact' else ''}"
