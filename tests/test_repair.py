@@ -28,6 +28,17 @@ def mean_of_trusted(P, trusted):
     return np.broadcast_to(mean, P.shape).copy()
 
 
+def repair_options(grid, truth):
+    """The keyword arguments of repair_samples for a bumpy group (8-neighbour grid graph)."""
+    return dict(
+        graph=neighbour_graph(grid, k=8),
+        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.3,
+        seed=0,
+    )
+
+
 def test_missing_and_corrupt_regions_are_repaired_and_a_mild_difference_kept(rng):
     grid, truth = bumpy_group(rng)
     P = truth.copy()
@@ -96,13 +107,7 @@ def test_a_group_fill_validated_worse_than_max_error_is_not_used(rng):
     centre = np.linalg.norm(grid, axis=1) < 0.35
     observed[0, centre] = False
     P[0, centre] = 0.0
-    options = dict(
-        graph=neighbour_graph(grid, k=8),
-        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
-        restore=mean_of_trusted,
-        ring_width=0.3,
-        seed=0,
-    )
+    options = repair_options(grid, truth)
     A = mean_of_trusted(P, observed)
     confidence = np.zeros(P.shape[:2])
     loose = repair_samples(P, A, observed, confidence, [0], max_error=np.inf, **options)[0]
@@ -136,13 +141,7 @@ def test_an_unreliable_sample_keeps_its_measurements_and_still_fills_what_is_mis
     P[0, centre] = 0.0
     P[0, side, 2] += 0.8
     confidence[0, side] = 1.0
-    options = dict(
-        graph=neighbour_graph(grid, k=8),
-        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
-        restore=mean_of_trusted,
-        ring_width=0.3,
-        seed=0,
-    )
+    options = repair_options(grid, truth)
     A = mean_of_trusted(P, observed & (confidence < 0.5))
     loose = repair_samples(P, A, observed, confidence, [0], max_error=np.inf, **options)[0]
     assert loose.reliable
@@ -174,13 +173,7 @@ def test_a_corruption_over_a_third_of_the_shape_is_no_local_damage_and_is_kept(r
     assert 0.3 < big.mean() < 0.4
     P[0, big, 2] += 0.8
     confidence[0, big] = 1.0
-    options = dict(
-        graph=neighbour_graph(grid, k=8),
-        distances=template_distances(truth.mean(axis=0), ordered=False, radius=0.5),
-        restore=mean_of_trusted,
-        ring_width=0.3,
-        seed=0,
-    )
+    options = repair_options(grid, truth)
     A = mean_of_trusted(P, observed & (confidence < 0.5))
     default = repair_samples(P, A, observed, confidence, [0], **options)[0]
     assert [r.fill for r in default.regions] == ["kept"] and default.reliable
