@@ -73,7 +73,7 @@ points had been replaced came out worse than their damaged inputs (1.04-5.1 time
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -447,6 +447,19 @@ def repair_samples(
                 observed[j][:, None], points, harmonic_extension(points, observed[j], graph, A[j])
             )
         simple = P.shape[2] == 2 and is_simple_polygon(points)
+
+        def bridged_from_measured(region, lost, errors, worst) -> None:
+            # the region's measured points kept, its missing ones bridged smoothly from them;
+            # unless they form a small spot the sample is not reliably restored
+            if not _is_spot(lost, distances, ring_width):
+                reasons.add("bridged")
+            held = region[observed[j, region]]
+            if len(held):
+                repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
+                conf[held] = 0.0
+            _bridge(points, conf, method, lost, graph, A[j])
+            repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+
         for r, (region, missing, ring, _) in enumerate(plans[j]):
             if ring is None:
                 # a doubtful point or two is no region to judge, nor is most of the shape:
@@ -522,18 +535,10 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             if chosen is None:
-                # No fill keeps the outline simple: the region's measured points are kept and
-                # its missing ones bridged smoothly from them (the outline found simple above;
-                # the smooth candidate, which replaces the measured points too, was not), and
-                # unless they form a small spot the sample is not reliably restored.
-                if not _is_spot(lost, distances, ring_width):
-                    reasons.add("bridged")
-                held = region[observed[j, region]]
-                if len(held):
-                    repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
-                    conf[held] = 0.0
-                _bridge(points, conf, method, lost, graph, A[j])
-                repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+                # No fill keeps the outline simple: bridged from the measured points (the
+                # outline found simple above; the smooth candidate, which replaces the
+                # measured points too, was not).
+                bridged_from_measured(region, lost, errors, worst)
                 continue
             fill = candidates[chosen]
             held = region[observed[j, region]]
@@ -565,17 +570,12 @@ def repair_samples(
                     )
                     trial = points.copy()
                     trial[lost] = kept[lost]
-                    bridged = simple and not is_simple_polygon(trial)
-                    if not bridged or keep_measured:
+                    if not simple or is_simple_polygon(trial):
                         repairs.append(RegionRepair(held, False, "kept", errors, worst, deviation))
                         conf[held] = 0.0
                         region, fill = lost, kept
-                    if bridged and keep_measured:
-                        # the measured flanks stay: the missing points are bridged from them
-                        if not _is_spot(lost, distances, ring_width):
-                            reasons.add("bridged")
-                        _bridge(points, conf, method, lost, graph, A[j])
-                        repairs.append(RegionRepair(lost, True, "smooth", errors, worst, np.nan))
+                    elif keep_measured:  # the measured flanks stay, whatever bridges the gap
+                        bridged_from_measured(region, lost, errors, worst)
                         continue
             points[region] = fill[region]
             conf[region] = 1.0
@@ -605,14 +605,7 @@ def repair_samples(
             # keeps the reasons found with its measurements replaced.
             again = repaired(j, True)
             reasons = set(rep.reasons) | set(again.reasons)
-            rep = SampleRepair(
-                again.points,
-                again.confidence,
-                again.method,
-                again.regions,
-                again.predicted_error,
-                tuple(k for k in UNRELIABLE if k in reasons),
-            )
+            rep = replace(again, reasons=tuple(k for k in UNRELIABLE if k in reasons))
         out[j] = rep
     return out
 
