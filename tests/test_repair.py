@@ -287,7 +287,8 @@ def test_a_doubtful_rim_around_a_kept_region_does_not_flag_the_sample(rng):
 def test_the_checks_of_many_regions_share_few_group_restorations(rng):
     # 40 samples, 10 of them missing a disc each at its own place: 10 regions x 5 held-out
     # copies. Validating region by region costs 10 restorations of the group; packed, a
-    # restoration holds a copy for each sample (one region each), so a few do (4: first fit).
+    # restoration holds a copy for each sample (one region each), so a few do (4: first fit),
+    # and one more holds the 10 own checks (each sample's rim hidden around its own disc).
     grid, truth = bumpy_group(rng, n=40)
     P = truth.copy()
     observed = np.ones(P.shape[:2], bool)
@@ -315,12 +316,12 @@ def test_the_checks_of_many_regions_share_few_group_restorations(rng):
         ring_width=0.3,
         seed=0,
     )
-    assert 2 <= len(calls) <= 4, len(calls)
+    assert 3 <= len(calls) <= 5, len(calls)
     for hidden in calls:
         # no point hidden in more than a quarter of the group
         assert hidden.sum(axis=0).max() <= (40 - 1) // 4
-    # every check was made: 5 held-out copies of each region
-    assert sum(h.any(axis=1).sum() for h in calls) == 10 * 5
+    # every check was made: 5 held-out copies of each region, and each region's own check
+    assert sum(h.any(axis=1).sum() for h in calls) == 10 * 5 + 10
     for j, disc in enumerate(discs):
         assert [r.fill for r in out[j].regions] != ["kept"]
         err = np.linalg.norm(out[j].points[disc] - truth[j, disc], axis=1).mean()
@@ -631,3 +632,72 @@ def test_a_shape_that_several_samples_share_is_kept_and_a_unique_corruption_repl
     err4 = np.linalg.norm(out[4].points[unique] - truth[4, unique], axis=1).mean()
     assert err4 < 0.05, err4
     assert out[4].regions[0].fill != "kept"
+
+
+def test_a_gap_whose_own_rim_departs_from_the_group_is_filled_smoothly_and_flagged(rng):
+    """Round outlines; sample 0's is cut flat on one side (x = 0.85, 32 degrees either way)
+    and has a gap of 20 degrees either way in the middle of the flat. On the other samples'
+    copies a group-based fill restores the round arc better than a chord, yet grafted onto
+    sample 0 it bulges out of its flat side. The sample's own rim beside the gap, hidden with
+    it, shows that the chord fits this sample better: the gap is filled smoothly (flat, as the
+    truth) and the sample is said not reliably restored."""
+    from intrashape.geometry.meshes import neighbour_graph
+
+    n, m = 10, 240
+    t = np.linspace(-np.pi, np.pi, m, endpoint=False)
+    circle = np.column_stack([np.cos(t), np.sin(t)])
+    truth = np.stack([rng.uniform(0.95, 1.05) * circle + rng.normal(0, 0.02, 2) for _ in range(n)])
+    truth[0] = circle
+    truth[0, :, 0] = np.minimum(truth[0, :, 0], 0.85)
+    truth += rng.normal(0, 0.01, truth.shape)  # measurement noise
+    gap = np.abs(t) < np.radians(20)
+    P = truth.copy()
+    observed = np.ones((n, m), bool)
+    observed[0, gap] = False
+    P[0, gap] = 0.0
+    template = truth[1:].mean(axis=0)
+    out = repair_samples(
+        P,
+        mean_of_trusted(P, observed),
+        observed,
+        np.zeros((n, m)),
+        [0],
+        graph=neighbour_graph(template, ordered=True),
+        distances=template_distances(template, ordered=True, radius=0.5),
+        restore=mean_of_trusted,
+        ring_width=0.25,
+        seed=0,
+    )[0]
+    (region,) = [r for r in out.regions if r.missing]
+    # validated on the other samples alone, a group-based fill beats the chord ...
+    assert min(region.errors["group"], region.errors["local"]) < region.errors["smooth"]
+    # ... but the chord is what fits this sample: the gap comes back flat (a bulging arc
+    # would be 0.07 from the truth on average)
+    assert region.fill == "smooth"
+    assert np.linalg.norm(out.points[gap] - truth[0, gap], axis=1).mean() < 0.03
+    assert out.reasons == ("unlike_group",)
+    assert np.array_equal(out.points[~gap], P[0, ~gap])
+
+
+def test_a_corruption_whose_own_rim_the_fill_does_not_predict_is_kept(rng):
+    """Sample 1 swells over a wide area of its own (a bend no other sample has); screening
+    doubts only the swell's top. Replacing the top by the group's fill would cut the swell
+    (the fill's deviation from it is far beyond the validated error), but the fill does not
+    predict the sample's own rim around the top either, so the measurement is kept. Sample 2's
+    confined bump in the same place, whose rim the fill predicts, is still replaced."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    d2 = np.sum((grid - [0.55, 0.55]) ** 2, axis=1)
+    top = np.sqrt(d2) < 0.25
+    P[1, :, 2] += 0.4 * np.exp(-d2 / 0.3)
+    confidence[1, top] = 1.0
+    P[2, top, 2] += 0.4 * np.exp(-d2[top] / 0.02)
+    confidence[2, top] = 1.0
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(P, A, observed, confidence, [1, 2], **repair_options(grid, truth))
+    assert [r.fill for r in out[1].regions] == ["kept"]
+    assert np.array_equal(out[1].points, P[1])
+    assert out[2].regions[0].fill != "kept"
+    assert np.abs(out[2].points[top] - truth[2, top]).max() < 0.02

@@ -400,7 +400,8 @@ class RestoredRecord(Artifact):
     how much of each exported point comes from the group; ``method``: per point, 0 measured,
     1 + index into :data:`intrashape.repair.FILLS` for repaired points; ``reliable``: False
     for a reason of :data:`intrashape.repair.UNRELIABLE` (a missing part filled smoothly
-    from a doubtful rim or bridged, predicted no better than a smooth fill, or a fill used
+    from a doubtful rim or bridged, predicted no better than a smooth fill or filled
+    smoothly because the group's fills did not predict the sample's own rim, or a fill used
     validated with an error above ``restore.max_predicted_error``);
     ``predicted_error``: the largest held-out error of the fills used (RMS radii);
     ``outline`` (2D only): the exported outline, ``points`` with the measured outline's own

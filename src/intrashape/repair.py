@@ -40,9 +40,27 @@ is (a variant of the class that a few samples share, such as a bent bone or a co
 which screening doubts in each of them because the group model follows the others; a bite or
 a refill is a shape of its own). The measured points of a
 region that also holds missing points (the flanks of a gap, which screening often doubts
-because of the gap beside them or a correspondence slid along it) are judged the same way:
-kept unless the fill is reliably far from them, and then only the missing points are filled,
-by the same kind of fill rebuilt to meet them. A corrupted region whose rim fits the
+because of the gap beside them or a correspondence slid along it) are kept: only the missing
+points are filled, by the same kind of fill rebuilt to meet them.
+
+Every region is validated on the sample itself too (its *own check*): the sample's measured
+rim around what would be filled (for a gap: its missing points, the kept flanks being part of
+the rim) is hidden with it, and each fill is scored on that rim. The other samples' copies
+tell how well a fill restores the group's shape there; the own check tells whether the
+group's shape there is this sample's shape (a shorter end, another pose, a bend that no other
+sample has). A group-based fill of a missing part that predicts the own rim worse than the
+smooth fill is not used; the part then filled smoothly makes the sample not reliably restored
+(``"unlike_group"``) unless it is a spot no wider than half the rim width. A corrupted region
+is replaced only when the fill knows the sample there: its error on the own rim must stay
+within the bound that the measurement's deviation must exceed (``keep_factor`` times the
+fill's largest validated error and the local spread, ``grown_factor`` times more for a
+grown region). A fill that does not predict this sample's own outline around the region is
+no evidence against its measurement there. Measured on the generalization benchmark (issue
+8): a gap fill grafted a turtle's back into its body (1-IoU 0.013 damaged, 0.26 restored), an
+intact bent bone had its bend replaced by a chord (IoU 0.85 against its input); the own check
+catches both.
+
+A corrupted region whose rim fits the
 aligned group much worse than the validation samples' rims do (around a bite, screening finds
 the change in pieces and the partners beside it have slid along the outline) is first grown
 over its rim until the rim fits, within limits (:func:`_grown`); a region so grown reaches
@@ -63,10 +81,9 @@ no better than a smooth fill, or could not be validated on, or one of whose fill
 with an error above ``max_error`` (a tenth of the RMS radius by default: the fill is a guess
 of that size, however much better than a smooth fill it is), is flagged as not reliably
 restored. A sample so flagged keeps all its measured points: it is repaired again with its
-corrupted regions and a gap's doubted flanks kept as measured and only its missing points
-filled (to meet them; bridged smoothly where a fill would make a 2D outline self-intersect).
-The evidence that would overrule a measurement (screening against the group, fills validated
-on other samples) rests on the correspondence that the flag doubts; measured on the
+corrupted regions kept as measured (its missing points filled as before). The evidence
+that would overrule a measurement (screening against the group, fills validated on other
+samples) rests on the correspondence that the flag doubts; measured on the
 generalization benchmark and the demos, six of the seven flagged samples whose measured
 points had been replaced came out worse than their damaged inputs (1.04-5.1 times).
 """
@@ -174,6 +191,8 @@ UNRELIABLE = {
     "bridged": "no fill kept the outline simple, so a missing part was bridged smoothly",
     "no_better_than_smooth": "the group predicts a missing part no better than a smooth fill",
     "max_error": "a fill validated farther from the truth than restore.max_predicted_error",
+    "unlike_group": "the group's fills predict the sample's own outline beside a missing part "
+    "worse than a smooth fill, so the part was filled smoothly",
 }
 
 
@@ -199,8 +218,10 @@ class SampleRepair:
         a missing region's best group-based fill validated no better than a smooth fill or
         could not be validated; ``"max_error"``, a group-based fill validated farther from the
         truth than ``max_error`` of :func:`repair_samples` (and was not used) or
-        ``predicted_error`` exceeds it. A sample with a reason has every measured point kept
-        (``method`` 0 wherever it was observed).
+        ``predicted_error`` exceeds it; ``"unlike_group"``, missing points filled smoothly
+        because the group's fills predicted the sample's own rim around them worse than a
+        smooth fill (unless they form such a spot). A sample with a reason has every
+        measured point kept (``method`` 0 wherever it was observed).
     """
 
     points: np.ndarray
@@ -353,9 +374,9 @@ def repair_samples(
         Intact samples whose copy of the region is held out to validate the fills.
     keep_factor : float
         A corrupted region is kept as measured unless its deviation from the best fill
-        exceeds this many times that fill's largest validated error and the local spread,
-        and no other sample (aligned on the rim) is this many times closer to it than the
-        fill is.
+        exceeds this many times that fill's largest validated error and the local spread
+        while the fill's error on the sample's own rim does not, and no other sample
+        (aligned on the rim) is this many times closer to it than the fill is.
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
@@ -430,6 +451,37 @@ def repair_samples(
     held_out = {}
     for (j, r, _), score in zip(checks, scores, strict=True):
         held_out.setdefault((j, r), []).append(score)
+    # Every region's own check: the sample's own rim around what would be filled hidden with
+    # it, and each fill scored on that rim, the sample's measured outline beside the damage
+    # (in restorations of their own, so that the other checks do not depend on these). A
+    # gap's flanks are kept as measured (only its missing points are filled), so they are
+    # part of the rim that checks the fill of the missing points.
+    trust_own = trusted.copy()
+    selfs = []
+    for j in targets:
+        flanks = [region for region, missing, _, _ in plans[j] if missing]
+        trust_own[j] = own[j]
+        if flanks:
+            trust_own[j, np.concatenate(flanks)] |= observed[j, np.concatenate(flanks)]
+        for r, (region, missing, ring, _) in enumerate(plans[j]):
+            if ring is None:
+                continue
+            if missing:
+                region = region[~observed[j, region]]
+                ring = _ring(region, trust_own[j], distances, ring_width)
+            if len(ring):
+                selfs.append((j, r, np.union1d(region, ring)))
+    self_scores = _validate(
+        P,
+        trust_own,
+        [region for _, _, region in selfs],
+        [j for j, _, _ in selfs],
+        graph,
+        distances,
+        ring_width,
+        restore,
+    )
+    on_own = {(j, r): score[0] for (j, r, _), score in zip(selfs, self_scores, strict=True)}
 
     def repaired(j: int, keep_measured: bool) -> SampleRepair:
         """Sample j repaired; with ``keep_measured`` no measured point is replaced."""
@@ -473,10 +525,22 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             candidates, spread, ring_error = _candidates(P, A, mine, j, region, ring, graph)
-            order = sorted(
-                (k for k in candidates if np.isfinite(errors.get(k, np.nan))),
-                key=errors.get,
-            ) or ["smooth"]  # nothing to validate a group fill on: no invention
+            valid = [k for k in candidates if np.isfinite(errors.get(k, np.nan))]
+            order = sorted(valid, key=errors.get) or ["smooth"]  # nothing to validate on
+            # A group-based fill of a missing part must also fit the sample itself: not
+            # predict its own rim around the part (hidden with it) worse than the smooth
+            # fill does (the group can restore the others' copies well and this one badly
+            # where it differs from them: a shorter end, another pose). A corrupted region's
+            # fill is checked against its own rim when it would replace the measurement.
+            own_errors = on_own.get((j, r), {})
+            smooth_own = own_errors.get("smooth", np.nan)
+            fits = [
+                k
+                for k in order
+                if not missing or k == "smooth" or not own_errors.get(k, np.nan) > smooth_own
+            ]
+            unlike = fits[0] == "smooth" != order[0]
+            order = fits
             lost = region[~observed[j, region]]
             if np.isfinite(ring_typical) and not ring_error <= ring_factor * ring_typical:
                 # This sample's correspondence around the region is doubtful: its measured
@@ -508,6 +572,15 @@ def repair_samples(
             if guess and missing:
                 reasons.add("max_error")
                 chosen = "smooth"
+            if (
+                missing
+                and chosen == "smooth"
+                and unlike
+                and not _is_spot(lost, distances, ring_width)
+            ):
+                # the group's fills, however well they restore the others, predict this
+                # sample's own outline beside the missing part worse than a smooth fill
+                reasons.add("unlike_group")
             deviation = float("nan")
             if chosen is not None and not missing:
                 # replaced only when the group agrees on what belongs there and the
@@ -525,6 +598,7 @@ def repair_samples(
                     keep_factor,
                     worst.get(chosen, np.inf),
                     spread,
+                    own_errors.get(chosen, np.nan),
                 )
                 if far and guess:
                     reasons.add("max_error")
@@ -543,40 +617,22 @@ def repair_samples(
             fill = candidates[chosen]
             held = region[observed[j, region]]
             if missing and len(held):
-                # The measured points the screening doubted beside a missing part (its flanks,
-                # off because of the gap next to them or of a slid correspondence) are judged
-                # like a corruption: kept unless the fill is reliably far from them, and the
-                # missing points are then filled to meet them.
-                deviation, far = (
-                    (float("nan"), False)
-                    if keep_measured
-                    else _replaceable(
-                        P,
-                        observed,
-                        j,
-                        region,
-                        ring,
-                        held,
-                        fill,
-                        keep_factor,
-                        keep_factor,
-                        worst.get(chosen, np.inf),
-                        spread,
-                    )
+                # The measured points beside a missing part that screening doubted (its
+                # flanks, off because of the gap next to them or of a slid correspondence) are
+                # kept: only the missing points are filled, by the same kind of fill rebuilt
+                # to meet them (bridged smoothly from them where that would make the outline
+                # self-intersect).
+                kept = _fill_missing(
+                    P, A, mine, j, lost, held, chosen, graph, distances, ring_width
                 )
-                if not far:
-                    kept = _fill_missing(
-                        P, A, mine, j, lost, held, chosen, graph, distances, ring_width
-                    )
-                    trial = points.copy()
-                    trial[lost] = kept[lost]
-                    if not simple or is_simple_polygon(trial):
-                        repairs.append(RegionRepair(held, False, "kept", errors, worst, deviation))
-                        conf[held] = 0.0
-                        region, fill = lost, kept
-                    elif keep_measured:  # the measured flanks stay, whatever bridges the gap
-                        bridged_from_measured(region, lost, errors, worst)
-                        continue
+                trial = points.copy()
+                trial[lost] = kept[lost]
+                if simple and not is_simple_polygon(trial):
+                    bridged_from_measured(region, lost, errors, worst)
+                    continue
+                repairs.append(RegionRepair(held, False, "kept", errors, worst, np.nan))
+                conf[held] = 0.0
+                region, fill = lost, kept
             points[region] = fill[region]
             conf[region] = 1.0
             method[region] = 1 + FILLS.index(chosen)
@@ -611,18 +667,21 @@ def repair_samples(
 
 
 def _replaceable(
-    P, observed, j, region, ring, points, fill, factor, keep_factor, worst, spread
+    P, observed, j, region, ring, points, fill, factor, keep_factor, worst, spread, own
 ) -> tuple[float, bool]:
     """Mean distance of a fill from sample j's measured ``points``, and whether to replace them.
 
     Replaced when reliably far from the fill, by more than ``factor`` times both the fill's
-    largest validated error (``worst``) and the spread of the locally aligned samples, and
-    when no other sample holds a shape like them: none that measured the region, aligned on
-    the ring, lies within the deviation over ``keep_factor`` (:func:`_nearest_sample`,
-    computed only for a measurement that is far).
+    largest validated error (``worst``) and the spread of the locally aligned samples, when
+    the fill knows this sample there: its error on the sample's own rim (``own``, NaN when
+    not checked) is within the same ``factor`` of them, and when no other sample holds a
+    shape like them: none that measured the region, aligned on the ring, lies within the
+    deviation over ``keep_factor`` (:func:`_nearest_sample`, computed only for a measurement
+    that is far).
     """
     deviation = float(np.linalg.norm(fill[points] - P[j, points], axis=1).mean())
-    far = deviation > factor * max(worst, spread)
+    bound = factor * max(worst, spread)
+    far = deviation > bound and not own > bound
     shared = (
         far and _nearest_sample(P, observed, j, region, ring, points) <= deviation / keep_factor
     )
