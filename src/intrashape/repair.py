@@ -290,8 +290,8 @@ def _local_fill(P, trusted, j, region, ring) -> tuple[np.ndarray, float, float] 
     return mean, spread, float(np.median(errs))
 
 
-def _nearest_sample(P, observed, j, region, ring, points) -> float:
-    """Smallest mean distance of sample j's ``points`` (of ``region``) to another's copy.
+def _nearest_sample(P, observed, j, region, ring) -> float:
+    """Smallest mean distance of sample j's ``region`` to another sample's copy of it.
 
     Every other sample that measured the region (screened as corrupt there or not: a shape
     that a few samples share is doubted in each of them) is aligned to sample j on the ring
@@ -300,8 +300,7 @@ def _nearest_sample(P, observed, j, region, ring, points) -> float:
     fills, _ = _aligned(P, observed, j, region, ring)
     if not len(fills):
         return float("inf")
-    sel = np.isin(region, points)
-    return float(np.linalg.norm(fills[:, sel] - P[j, points], axis=2).mean(axis=1).min())
+    return float(np.linalg.norm(fills - P[j, region], axis=2).mean(axis=1).min())
 
 
 def _candidates(P, A, trusted, j, region, ring, graph):
@@ -462,7 +461,8 @@ def repair_samples(
         flanks = [region for region, missing, _, _ in plans[j] if missing]
         trust_own[j] = own[j]
         if flanks:
-            trust_own[j, np.concatenate(flanks)] |= observed[j, np.concatenate(flanks)]
+            flanks = np.concatenate(flanks)
+            trust_own[j, flanks] |= observed[j, flanks]
         for r, (region, missing, ring, _) in enumerate(plans[j]):
             if ring is None:
                 continue
@@ -592,7 +592,6 @@ def repair_samples(
                     j,
                     region,
                     ring,
-                    region,
                     candidates[chosen],
                     keep_factor * (grown_factor if grown else 1.0),
                     keep_factor,
@@ -667,9 +666,9 @@ def repair_samples(
 
 
 def _replaceable(
-    P, observed, j, region, ring, points, fill, factor, keep_factor, worst, spread, own
+    P, observed, j, region, ring, fill, factor, keep_factor, worst, spread, own
 ) -> tuple[float, bool]:
-    """Mean distance of a fill from sample j's measured ``points``, and whether to replace them.
+    """Mean distance of a fill from sample j's measured ``region``, and whether to replace it.
 
     Replaced when reliably far from the fill, by more than ``factor`` times both the fill's
     largest validated error (``worst``) and the spread of the locally aligned samples, when
@@ -679,12 +678,10 @@ def _replaceable(
     deviation over ``keep_factor`` (:func:`_nearest_sample`, computed only for a measurement
     that is far).
     """
-    deviation = float(np.linalg.norm(fill[points] - P[j, points], axis=1).mean())
+    deviation = float(np.linalg.norm(fill[region] - P[j, region], axis=1).mean())
     bound = factor * max(worst, spread)
     far = deviation > bound and not own > bound
-    shared = (
-        far and _nearest_sample(P, observed, j, region, ring, points) <= deviation / keep_factor
-    )
+    shared = far and _nearest_sample(P, observed, j, region, ring) <= deviation / keep_factor
     return deviation, far and not shared
 
 
