@@ -288,7 +288,9 @@ def test_the_checks_of_many_regions_share_few_group_restorations(rng):
     # 40 samples, 10 of them missing a disc each at its own place: 10 regions x 5 held-out
     # copies. Validating region by region costs 10 restorations of the group; packed, a
     # restoration holds a copy for each sample (one region each), so a few do (4: first fit),
-    # and one more holds the 10 own checks (each sample's rim hidden around its own disc).
+    # one more holds the 10 own checks (each sample's rim hidden around its own disc), and
+    # where a group-based fill predicts a sample's own rim worse than the smooth fill, one
+    # more holds the same rim's check on that region's 5 validation samples.
     grid, truth = bumpy_group(rng, n=40)
     P = truth.copy()
     observed = np.ones(P.shape[:2], bool)
@@ -316,12 +318,14 @@ def test_the_checks_of_many_regions_share_few_group_restorations(rng):
         ring_width=0.3,
         seed=0,
     )
-    assert 3 <= len(calls) <= 5, len(calls)
+    assert 3 <= len(calls) <= 6, len(calls)
     for hidden in calls:
         # no point hidden in more than a quarter of the group
         assert hidden.sum(axis=0).max() <= (40 - 1) // 4
-    # every check was made: 5 held-out copies of each region, and each region's own check
-    assert sum(h.any(axis=1).sum() for h in calls) == 10 * 5 + 10
+    # every check was made: 5 held-out copies of each region, each region's own check, and
+    # 5 validation rims of each region whose own check needed them
+    made = sum(h.any(axis=1).sum() for h in calls)
+    assert made >= 10 * 5 + 10 and (made - 60) % 5 == 0, made
     for j, disc in enumerate(discs):
         assert [r.fill for r in out[j].regions] != ["kept"]
         err = np.linalg.norm(out[j].points[disc] - truth[j, disc], axis=1).mean()
@@ -676,6 +680,52 @@ def test_a_gap_whose_own_rim_departs_from_the_group_is_filled_smoothly_and_flagg
     assert region.fill == "smooth"
     assert np.linalg.norm(out.points[gap] - truth[0, gap], axis=1).mean() < 0.03
     assert out.reasons == ("unlike_group",)
+    assert np.array_equal(out.points[~gap], P[0, ~gap])
+
+
+def test_a_gap_whose_own_rim_the_group_predicts_as_badly_as_the_others_is_filled_by_it(rng):
+    """Squares with a bump of their own height in the middle of one side; sample 0 has lost
+    the bump. The group model knows every sample's bump but is off on the straight stretch
+    beside it, in every sample alike. Hidden with the gap, that stretch is predicted better
+    by a chord than by the group's fill, on sample 0 and on every sample that validates the
+    gap: the own check says nothing about sample 0, and the group's fill (the best validated)
+    restores the bump. Judged by sample 0's own rim alone, the group's fill would be refused
+    and the local fill (the others' bumps, of other heights) used, 3 times farther off."""
+    n, m = 10, 400
+    t = np.linspace(-np.pi, np.pi, m, endpoint=False)
+    unit = np.column_stack([np.cos(t), np.sin(t)])
+    square = unit / np.abs(unit).max(axis=1)[:, None]
+    side, y = square[:, 0] > 0.999, square[:, 1]
+    truth = np.stack([square + rng.normal(0, 0.01, 2) for _ in range(n)])
+    for j in range(n):
+        truth[j, side, 0] += rng.uniform(0.1, 0.3) * np.exp(-0.5 * (y[side] / 0.04) ** 2)
+    truth += rng.normal(0, 0.002, truth.shape)  # measurement noise
+    gap = side & (np.abs(y) < 0.1)
+    beside = side & (np.abs(y) >= 0.1) & (np.abs(y) < 0.35)  # the rim hidden with the gap
+    model = truth.copy()
+    model[:, beside, 0] += 0.05 * np.sin(np.pi * (np.abs(y[beside]) - 0.1) / 0.25)
+    P = truth.copy()
+    observed = np.ones((n, m), bool)
+    observed[0, gap] = False
+    P[0, gap] = 0.0
+    template = truth[1:].mean(axis=0)
+    out = repair_samples(
+        P,
+        model,
+        observed,
+        np.zeros((n, m)),
+        [0],
+        graph=neighbour_graph(template, ordered=True),
+        distances=template_distances(template, ordered=True, radius=0.5),
+        restore=lambda points, trusted: model,
+        ring_width=0.25,
+        seed=0,
+    )[0]
+    (region,) = [r for r in out.regions if r.missing]
+    assert region.errors["group"] < region.errors["local"] < region.errors["smooth"]
+    assert region.fill == "group"
+    assert np.linalg.norm(out.points[gap] - truth[0, gap], axis=1).mean() < 0.01
+    assert out.reasons == ()
     assert np.array_equal(out.points[~gap], P[0, ~gap])
 
 

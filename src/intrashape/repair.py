@@ -49,7 +49,12 @@ the rim) is hidden with it, and each fill is scored on that rim. The other sampl
 tell how well a fill restores the group's shape there; the own check tells whether the
 group's shape there is this sample's shape (a shorter end, another pose, a bend that no other
 sample has). A group-based fill of a missing part that predicts the own rim worse than the
-smooth fill is not used; the part then filled smoothly makes the sample not reliably restored
+smooth fill is not used, unless it predicts the same rim of the samples that validated the
+part about as badly: the same span is hidden in each of them and scored on the same rim
+points, and the fill is still used while the ratio of its error to the smooth fill's error on
+the sample's own rim is within ``keep_factor`` times the validation samples' median ratio (a
+straight stretch beside a gap, which a chord meets exactly on every sample, says nothing about
+this one). The part then filled smoothly makes the sample not reliably restored
 (``"unlike_group"``) unless it is a spot no wider than half the rim width. A corrupted region
 is replaced only when the fill knows the sample there: its error on the own rim must stay
 within the bound that the measurement's deviation must exceed (``keep_factor`` times the
@@ -375,7 +380,10 @@ def repair_samples(
         A corrupted region is kept as measured unless its deviation from the best fill
         exceeds this many times that fill's largest validated error and the local spread
         while the fill's error on the sample's own rim does not, and no other sample
-        (aligned on the rim) is this many times closer to it than the fill is.
+        (aligned on the rim) is this many times closer to it than the fill is. A
+        group-based fill of a missing part that predicts the sample's own rim worse than the
+        smooth fill is not used when its error ratio to the smooth fill there exceeds this
+        many times the validation samples' median ratio on the same rim.
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
@@ -470,18 +478,45 @@ def repair_samples(
                 region = region[~observed[j, region]]
                 ring = _ring(region, trust_own[j], distances, ring_width)
             if len(ring):
-                selfs.append((j, r, np.union1d(region, ring)))
+                selfs.append((j, r, np.union1d(region, ring), ring))
     self_scores = _validate(
         P,
         trust_own,
-        [region for _, _, region in selfs],
-        [j for j, _, _ in selfs],
+        [span for _, _, span, _ in selfs],
+        [j for j, _, _, _ in selfs],
         graph,
         distances,
         ring_width,
         restore,
     )
-    on_own = {(j, r): score[0] for (j, r, _), score in zip(selfs, self_scores, strict=True)}
+    on_own = {(j, r): score[0] for (j, r, *_), score in zip(selfs, self_scores, strict=True)}
+    # A missing part's own rim that a group-based fill predicts worse than the smooth fill
+    # is checked the same way on the samples that validated the part: the same span hidden
+    # in each of them and scored on the same rim points. Where the group predicts the rim
+    # worse than a chord on them too (a straight edge beside the gap, which a chord meets
+    # exactly), the sample's own result says nothing about the sample (in restorations of
+    # their own, so that the other checks do not depend on these).
+    rim_checks = [
+        (j, r, v, span, ring)
+        for j, r, span, ring in selfs
+        if plans[j][r][1]
+        and any(on_own[(j, r)].get(k, np.nan) > on_own[(j, r)]["smooth"] for k in FILLS[:2])
+        for v in plans[j][r][3]
+    ]
+    rim_scores = _validate(
+        P,
+        trusted,
+        [span for *_, span, _ in rim_checks],
+        [v for _, _, v, _, _ in rim_checks],
+        graph,
+        distances,
+        ring_width,
+        restore,
+        scored=[ring for *_, ring in rim_checks],
+    )
+    on_rims = {}
+    for (j, r, *_), score in zip(rim_checks, rim_scores, strict=True):
+        on_rims.setdefault((j, r), []).append(score[0])
 
     def repaired(j: int, keep_measured: bool) -> SampleRepair:
         """Sample j repaired; with ``keep_measured`` no measured point is replaced."""
@@ -537,7 +572,10 @@ def repair_samples(
             fits = [
                 k
                 for k in order
-                if not missing or k == "smooth" or not own_errors.get(k, np.nan) > smooth_own
+                if not missing
+                or k == "smooth"
+                or not own_errors.get(k, np.nan) > smooth_own
+                or _like_rims(own_errors, on_rims.get((j, r), []), k, keep_factor)
             ]
             unlike = fits[0] == "smooth" != order[0]
             order = fits
@@ -663,6 +701,24 @@ def repair_samples(
             rep = replace(again, reasons=tuple(k for k in UNRELIABLE if k in reasons))
         out[j] = rep
     return out
+
+
+def _like_rims(own, rims, fill, factor) -> bool:
+    """Whether ``fill`` predicts the own rim about as well as the validation samples' rims.
+
+    The ratio of the fill's error to the smooth fill's error on the rim: the sample's
+    (``own``: its own check's scores) within ``factor`` times the median of the validation
+    samples' (``rims``: their scores of the same span and rim); False without a validation
+    sample.
+    """
+    ratios = [
+        e[fill] / max(e["smooth"], 1e-12)
+        for e in rims
+        if np.isfinite(e.get(fill, np.nan)) and np.isfinite(e["smooth"])
+    ]
+    if not ratios:
+        return False
+    return bool(own[fill] / max(own["smooth"], 1e-12) <= factor * np.median(ratios))
 
 
 def _replaceable(
@@ -838,11 +894,12 @@ def _rounds(regions, samples, n, m) -> list[list[int]]:
     return rounds
 
 
-def _validate(P, trusted, regions, samples, graph, distances, width, restore):
+def _validate(P, trusted, regions, samples, graph, distances, width, restore, scored=None):
     """Held-out score of every check: a sample's copy of a region restored while hidden.
 
     Returns, per check, the dict of each fill's mean error over the region's trusted points
-    of that sample, and the validation rim's residual (:func:`_local_fill`).
+    of that sample (over those of ``scored[i]`` when given), and the validation rim's
+    residual (:func:`_local_fill`).
     """
     n, m, _ = P.shape
     scores = [None] * len(regions)
@@ -855,9 +912,10 @@ def _validate(P, trusted, regions, samples, graph, distances, width, restore):
             v, region = samples[i], regions[i]
             ring_v = _ring(region, hidden[v], distances, width)
             candidates, _, ring_error = _candidates(P, A_cv, hidden, v, region, ring_v, graph)
-            scored = region[trusted[v, region]]  # its own doubtful points prove nothing
+            on = region if scored is None else scored[i]
+            on = on[trusted[v, on]]  # its own doubtful points prove nothing
             errors = {
-                k: float(np.linalg.norm(fill[scored] - P[v, scored], axis=1).mean())
+                k: float(np.linalg.norm(fill[on] - P[v, on], axis=1).mean())
                 for k, fill in candidates.items()
             }
             scores[i] = (errors, ring_error)
