@@ -28,6 +28,15 @@ def mean_of_trusted(P, trusted):
     return np.broadcast_to(mean, P.shape).copy()
 
 
+def with_sample0_cut(truth, gap):
+    """Measured points with sample 0's ``gap`` missing: (P, observed, template of the rest)."""
+    P = truth.copy()
+    observed = np.ones(truth.shape[:2], bool)
+    observed[0, gap] = False
+    P[0, gap] = 0.0
+    return P, observed, truth[1:].mean(axis=0)
+
+
 def repair_options(grid, truth):
     """The keyword arguments of repair_samples for a bumpy group (8-neighbour grid graph)."""
     return dict(
@@ -655,11 +664,7 @@ def test_a_gap_whose_own_rim_departs_from_the_group_is_filled_smoothly_and_flagg
     truth[0, :, 0] = np.minimum(truth[0, :, 0], 0.85)
     truth += rng.normal(0, 0.01, truth.shape)  # measurement noise
     gap = np.abs(t) < np.radians(20)
-    P = truth.copy()
-    observed = np.ones((n, m), bool)
-    observed[0, gap] = False
-    P[0, gap] = 0.0
-    template = truth[1:].mean(axis=0)
+    P, observed, template = with_sample0_cut(truth, gap)
     out = repair_samples(
         P,
         mean_of_trusted(P, observed),
@@ -704,11 +709,7 @@ def test_a_gap_whose_own_rim_the_group_predicts_as_badly_as_the_others_is_filled
     beside = side & (np.abs(y) >= 0.1) & (np.abs(y) < 0.35)  # the rim hidden with the gap
     model = truth.copy()
     model[:, beside, 0] += 0.05 * np.sin(np.pi * (np.abs(y[beside]) - 0.1) / 0.25)
-    P = truth.copy()
-    observed = np.ones((n, m), bool)
-    observed[0, gap] = False
-    P[0, gap] = 0.0
-    template = truth[1:].mean(axis=0)
+    P, observed, template = with_sample0_cut(truth, gap)
     out = repair_samples(
         P,
         model,
