@@ -332,9 +332,9 @@ def test_the_checks_of_many_regions_share_few_group_restorations(rng):
         # no point hidden in more than a quarter of the group
         assert hidden.sum(axis=0).max() <= (40 - 1) // 4
     # every check was made: 5 held-out copies of each region, each region's own check, and
-    # 5 validation rims of each region whose own check needed them
+    # 5 validation rims of each region whose own check needed them, which not every one did
     made = sum(h.any(axis=1).sum() for h in calls)
-    assert made >= 10 * 5 + 10 and (made - 60) % 5 == 0, made
+    assert 10 * 5 + 10 <= made < 10 * 5 + 10 + 10 * 5 and (made - 60) % 5 == 0, made
     for j, disc in enumerate(discs):
         assert [r.fill for r in out[j].regions] != ["kept"]
         err = np.linalg.norm(out[j].points[disc] - truth[j, disc], axis=1).mean()
