@@ -805,6 +805,31 @@ def machine() -> str:
     return f"{platform.node()}, {os.cpu_count()} CPUs ({cpu}), Python {platform.python_version()}"
 
 
+def packages() -> str:
+    """Versions of the numerical dependencies and the BLAS in use: thresholded decisions can
+    flip between installs and machines on last-digit differences, so a report names both."""
+    from importlib import metadata
+
+    names = ["numpy", "scipy", "scikit-learn", "open3d", "pymeshlab", "snakemake", "pandas"]
+    found = []
+    for name in names:
+        try:
+            found.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            found.append(f"{name} absent")
+    try:
+        from threadpoolctl import threadpool_info
+
+        found += [
+            f"{lib['internal_api']} {lib['version']} ({lib.get('architecture') or '?'})"
+            for lib in threadpool_info()
+            if lib.get("user_api") == "blas"
+        ]
+    except ImportError:
+        found.append("BLAS unknown")
+    return ", ".join(found)
+
+
 def write_results(path: Path, rows: pd.DataFrame, runs: dict, info: dict, notes: dict) -> None:
     """The Markdown report and, beside it, the TSV of every per-sample row."""
     rows.to_csv(path.with_suffix(".tsv"), sep="\t", index=False, float_format="%.6g")
@@ -834,6 +859,7 @@ def write_results(path: Path, rows: pd.DataFrame, runs: dict, info: dict, notes:
             else []
         ),
         f"- machine: {info['machine']}",
+        f"- packages: {info.get('packages', 'not recorded')}",
         f"- workflow: `{info['workflow']}` at commit {info['commit']}",
         f"- library imported by the jobs: `{info['library']}`",
         f"- benchmark: commit {info['bench_commit']}, its own library (damage, metrics) "
@@ -977,6 +1003,7 @@ def main(argv=None) -> None:
         "date": dt.datetime.now().isoformat(timespec="seconds"),
         "total": time.perf_counter() - start,
         "machine": machine(),
+        "packages": packages(),
         "workflow": workflow,
         "commit": git_commit(workflow),
         "library": job_library(workflow, work),

@@ -380,6 +380,43 @@ def test_the_measured_flanks_of_a_missing_region_are_kept(rng):
     assert err < 0.05, err
 
 
+def test_a_corruption_with_a_few_holes_is_judged_as_a_corruption_not_as_a_gap(rng):
+    """A corrupted region that also holds a few missing points (a refilled patch of a scan
+    with holes in it) is no gap with flanks: where it is far from the group it is replaced
+    as a whole; where it is within what the group predicts it is kept as measured and only
+    its holes are filled, meeting it."""
+    grid, truth = bumpy_group(rng)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    side = np.linalg.norm(grid - [0.6, 0.6], axis=1) < 0.25
+    hole = np.flatnonzero(side)[[len(np.flatnonzero(side)) // 2]]  # one point of 17
+    P[0, side, 2] += 0.8  # sample 0: a gross corruption...
+    P[1, side, 2] += 0.002  # sample 1: a difference within what the group predicts...
+    for j in (0, 1):
+        confidence[j, side] = 1.0
+        observed[j, hole] = False  # ...each with a point missing inside it
+        P[j, hole] = 0.0
+    options = repair_options(grid, truth)
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(P, A, observed, confidence, [0, 1], **options)
+    # the gross corruption is replaced whole, its missing point too; the rest untouched
+    err0 = np.linalg.norm(out[0].points[side] - truth[0, side], axis=1).mean()
+    assert err0 < 0.05, err0
+    assert np.all(out[0].method[side] > 0) and np.all(out[0].confidence[side] == 1.0)
+    assert np.array_equal(out[0].points[~side], P[0, ~side])
+    assert [(r.missing, r.fill != "kept") for r in out[0].regions] == [(True, True)]
+    assert out[0].reliable
+    # the mild one is kept as measured, and only its hole is filled, close to the truth
+    kept = side.copy()
+    kept[hole] = False
+    assert np.array_equal(out[1].points[kept], P[1, kept])
+    assert np.all(out[1].method[kept] == 0) and np.all(out[1].method[hole] > 0)
+    assert np.linalg.norm(out[1].points[hole] - truth[1, hole], axis=1).max() < 0.05
+    assert sorted((r.missing, r.fill) for r in out[1].regions)[0] == (False, "kept")
+    assert out[1].reliable
+
+
 def test_a_doubtful_rim_around_a_tiny_spot_does_not_flag_the_sample(rng):
     """A smooth fill of a missing spot narrower than half the rim width is as good as any:
     a sample with one or two missing points in a rim the group does not fit is still
@@ -504,6 +541,16 @@ def test_a_bite_with_slid_partners_around_it_is_grown_to_a_rim_that_fits(rng):
     far = np.setdiff1d(np.arange(m), np.arange(70, 131))
     assert np.array_equal(out[0].points[far], P[0, far])
     assert out[1].regions == [] and np.array_equal(out[1].points, P[1])
+    # the same bite with a partner lost in its core is a corruption with a hole, not a gap
+    # (whose measured flanks would be kept): grown and replaced the same way
+    notch = P[0, centre].copy()
+    observed[0, centre], P[0, centre] = False, 0.0
+    holed = repair()[0]
+    observed[0, centre], P[0, centre] = True, notch
+    after = np.linalg.norm(holed.points[core] - truth[0, core], axis=1).mean()
+    assert after < 0.3 * before, (after, before)
+    assert set(np.flatnonzero(holed.method > 0)) == set(replaced)
+    assert holed.reliable
     # a grown region needs grown_factor times the evidence: asked for far more, it is kept
     strict = repair(grown_factor=100.0)[0]
     assert np.array_equal(strict.points, P[0]) and not strict.method.any()

@@ -41,7 +41,15 @@ which screening doubts in each of them because the group model follows the other
 a refill is a shape of its own). The measured points of a
 region that also holds missing points (the flanks of a gap, which screening often doubts
 because of the gap beside them or a correspondence slid along it) are kept: only the missing
-points are filled, by the same kind of fill rebuilt to meet them.
+points are filled, by the same kind of fill rebuilt to meet them. A region whose missing
+points are few against its measured ones (at most ``hole_share``, a tenth, of them) is not a
+gap but a corruption with holes (a refilled or bitten patch of a scan in which a few
+partners were lost): it is judged as a corruption on its measured points (grown over a rim
+that does not fit, below; replaced as a whole when far from the fill) and otherwise kept as
+measured with only its holes filled to meet it (on the generalization benchmark a refilled
+face mesh whose region had been taken for a gap kept its damage, 1.13 times the damaged
+input's error and flagged; so judged, its region grows over the refill's rim and is replaced,
+0.41).
 
 Every region is validated on the sample itself too (its *own check*): the sample's measured
 rim around what would be filled (for a gap: its missing points, the kept flanks being part of
@@ -348,6 +356,7 @@ def repair_samples(
     grown_factor: float = 2.0,
     min_region: int = 3,
     largest: float = 0.25,
+    hole_share: float = 0.1,
     max_error: float = 0.1,
     seed: int = 0,
 ) -> dict[int, SampleRepair]:
@@ -399,6 +408,14 @@ def repair_samples(
         kept as measured without validation: Eq. 15's corruption E is sparse, and a sample
         that departs from the group over so much of its shape is another shape or a failed
         match, not a local damage. The same share bounds the growth of corrupted regions.
+    hole_share : float
+        A region whose missing points number at most this share of its measured points is a
+        corruption with holes, not a gap: judged as a corruption (replaced as a whole when
+        reliably far from the fill, else kept as measured with only its missing points
+        filled to meet it). On the generalization benchmark the missing points of 2D gaps
+        numbered 0.19-190 times the measured points that screening doubted beside them; the
+        corrupted regions of a refilled and a bitten face mesh held a few missing points
+        (0.074 and 0.025 times).
     max_error : float
         A group-based fill (``"group"`` or ``"local"``) that validated with a larger error
         (units of the points: template RMS radii; ``restore.max_predicted_error``) is not
@@ -435,10 +452,12 @@ def repair_samples(
             min_region,
             np.random.default_rng([seed, j]),
             largest=largest,
+            hole_share=hole_share,
         )
         for region in _regions(~own[j], graph):
-            missing = bool((~observed[j, region]).any())
-            if not missing and not min_region <= len(region) <= largest * m:
+            # a gap (its measured points are its flanks), else a corruption, perhaps with holes
+            missing = _is_gap(observed[j, region], hole_share)
+            if observed[j, region].all() and not min_region <= len(region) <= largest * m:
                 plans[j].append((region, missing, None, []))
                 continue
             ring = _ring(region, own[j], distances, ring_width)
@@ -555,7 +574,9 @@ def repair_samples(
                 conf[region] = 0.0
                 continue
             errors, worst, ring_typical = _summarise(held_out.get((j, r), []))
-            if keep_measured and not missing:
+            lost = region[~observed[j, region]]
+            holed = not missing and len(lost) > 0  # a corruption with holes
+            if keep_measured and not missing and not holed:
                 repairs.append(RegionRepair(region, False, "kept", errors, worst, np.nan))
                 conf[region] = 0.0
                 continue
@@ -579,7 +600,6 @@ def repair_samples(
             ]
             unlike = fits[0] == "smooth" != order[0]
             order = fits
-            lost = region[~observed[j, region]]
             if np.isfinite(ring_typical) and not ring_error <= ring_factor * ring_typical:
                 # This sample's correspondence around the region is doubtful: its measured
                 # points are kept, its missing ones filled smoothly from everything else, and
@@ -619,29 +639,37 @@ def repair_samples(
                 # the group's fills, however well they restore the others, predict this
                 # sample's own outline beside the missing part worse than a smooth fill
                 reasons.add("unlike_group")
-            deviation = float("nan")
+            deviation, far = float("nan"), False
             if chosen is not None and not missing:
                 # replaced only when the group agrees on what belongs there and the
-                # measurement is far from it
+                # measurement (its measured points) is far from it
                 grown = bool(trusted[j, region].any())  # grown over trusted points
-                deviation, far = _replaceable(
-                    P,
-                    observed,
-                    j,
-                    region,
-                    ring,
-                    candidates[chosen],
-                    keep_factor * (grown_factor if grown else 1.0),
-                    keep_factor,
-                    worst.get(chosen, np.inf),
-                    spread,
-                    own_errors.get(chosen, np.nan),
+                deviation, far = (
+                    (float("nan"), False)
+                    if keep_measured
+                    else _replaceable(
+                        P,
+                        observed,
+                        j,
+                        region[observed[j, region]],
+                        ring,
+                        candidates[chosen],
+                        keep_factor * (grown_factor if grown else 1.0),
+                        keep_factor,
+                        worst.get(chosen, np.inf),
+                        spread,
+                        own_errors.get(chosen, np.nan),
+                    )
                 )
-                if far and guess:
+                if guess and (far or holed):
                     reasons.add("max_error")
-                if not far or guess:
+                far = far and not guess
+                if holed and not far:
+                    # kept as measured, its holes filled (smoothly where the fill is a guess)
+                    chosen = "smooth" if guess else chosen
+                elif not far:
                     chosen = None
-            if chosen is None and not missing:
+            if chosen is None and not missing and not holed:
                 repairs.append(RegionRepair(region, False, "kept", errors, worst, deviation))
                 conf[region] = 0.0
                 continue
@@ -653,11 +681,12 @@ def repair_samples(
                 continue
             fill = candidates[chosen]
             held = region[observed[j, region]]
-            if missing and len(held):
+            if (missing or not far) and len(held) and len(lost):
                 # The measured points beside a missing part that screening doubted (its
                 # flanks, off because of the gap next to them or of a slid correspondence) are
-                # kept: only the missing points are filled, by the same kind of fill rebuilt
-                # to meet them (bridged smoothly from them where that would make the outline
+                # kept, and so are those of a corruption with holes that is not replaced:
+                # only the missing points are filled, by the same kind of fill rebuilt to
+                # meet them (bridged smoothly from them where that would make the outline
                 # self-intersect).
                 kept = _fill_missing(
                     P, A, mine, j, lost, held, chosen, graph, distances, ring_width
@@ -673,7 +702,7 @@ def repair_samples(
             points[region] = fill[region]
             conf[region] = 1.0
             method[region] = 1 + FILLS.index(chosen)
-            repairs.append(RegionRepair(region, missing, chosen, errors, worst, deviation))
+            repairs.append(RegionRepair(region, missing or holed, chosen, errors, worst, deviation))
         missing_regions = [r for r in repairs if r.missing]
         if not all(
             np.isfinite(r.errors.get(r.fill, np.nan))
@@ -797,6 +826,7 @@ def _grown(
     rng,
     steps: int = 4,
     largest: float = 0.25,
+    hole_share: float = 0.1,
 ) -> np.ndarray:
     """Sample j's damaged points, each corrupted region grown until its rim fits.
 
@@ -805,7 +835,7 @@ def _grown(
     ``ring_factor`` times worse than the validation samples' rims do (:func:`_ring_typical`),
     and the piece would be kept as measured. Such a region is dilated by half ``width`` on
     the template, up to ``steps`` times, while the region it then forms (pieces that meet
-    merge) holds no missing point and at most ``largest`` of the points.
+    merge) is no gap (:func:`_is_gap`) and holds at most ``largest`` of the points.
 
     Returns
     -------
@@ -819,7 +849,7 @@ def _grown(
         mine = trusted.copy()
         mine[j] = ~damaged
         for region in _regions(damaged, graph):
-            if len(region) < min_region or not observed[j, region].all():
+            if len(region) < min_region or _is_gap(observed[j, region], hole_share):
                 continue
             ring = _ring(region, mine[j], distances, width)
             local = _local_fill(P, mine, j, region, ring)
@@ -831,12 +861,22 @@ def _grown(
             )
             wider = np.isfinite(reach)
             merged = next(r for r in _regions(damaged | wider, graph) if region[0] in r)
-            if len(merged) <= largest * m and observed[j, merged].all():
+            if len(merged) <= largest * m and not _is_gap(observed[j, merged], hole_share):
                 grow |= wider
         if not (grow & ~damaged).any():
             break
         damaged |= grow
     return damaged
+
+
+def _is_gap(observed, hole_share) -> bool:
+    """Whether a region with these Omega flags (``observed``, (k,) bool) is a gap.
+
+    A gap's missing points number more than ``hole_share`` of its measured ones; any other
+    region is a corruption, perhaps with holes.
+    """
+    lost = int((~observed).sum())
+    return lost > hole_share * (len(observed) - lost)
 
 
 def _ring_typical(P, trusted, j, region, ring, distances, width, n_val, rng) -> float:
