@@ -412,10 +412,10 @@ def repair_samples(
         A region whose missing points number at most this share of its measured points is a
         corruption with holes, not a gap: judged as a corruption (replaced as a whole when
         reliably far from the fill, else kept as measured with only its missing points
-        filled to meet it). On the generalization benchmark the missing points of 2D gaps
-        numbered 0.19-190 times the measured points that screening doubted beside them; the
-        corrupted regions of a refilled and a bitten face mesh held a few missing points
-        (0.074 and 0.025 times).
+        filled to meet it). On the generalization benchmark the missing points of the gaps
+        whose flanks were kept numbered 0.19-120 times those flanks (31 gaps,
+        ``benchmarks/gap_shares.py``); the corrupted regions of a refilled and a bitten face
+        mesh held a few missing points (0.074 and 0.025 times).
     max_error : float
         A group-based fill (``"group"`` or ``"local"``) that validated with a larger error
         (units of the points: template RMS radii; ``restore.max_predicted_error``) is not
@@ -681,7 +681,7 @@ def repair_samples(
                 continue
             fill = candidates[chosen]
             held = region[observed[j, region]]
-            if (missing or not far) and len(held) and len(lost):
+            if (missing or holed) and not far and len(held):
                 # The measured points beside a missing part that screening doubted (its
                 # flanks, off because of the gap next to them or of a slid correspondence) are
                 # kept, and so are those of a corruption with holes that is not replaced:
