@@ -799,3 +799,36 @@ def test_a_corruption_whose_own_rim_the_fill_does_not_predict_is_kept(rng):
     assert np.array_equal(out[1].points, P[1])
     assert out[2].regions[0].fill != "kept"
     assert np.abs(out[2].points[top] - truth[2, top]).max() < 0.02
+
+
+def test_a_corruption_the_group_fills_no_better_than_a_bridge_is_kept(rng):
+    """Every sample has a bump of its own height at one corner (a shape the group does not
+    share): there the group's fills restore the others' held-out copies no better than a
+    smooth bridge of the rim does. Sample 1's bump, five times the others' spread, is far
+    from every fill, but the group knows nothing better than a bridge there, so it is kept
+    as measured. A bump on sample 2's flat side, where every sample is flat and the group
+    predicts it, is replaced."""
+    grid, truth = bumpy_group(rng)
+    d2 = np.sum((grid - [-0.6, 0.6]) ** 2, axis=1)
+    corner = np.sqrt(d2) < 0.25
+    heights = rng.normal(0.0, 0.2, len(truth))
+    truth[:, :, 2] += heights[:, None] * np.exp(-d2 / 0.02)
+    P = truth.copy()
+    observed = np.ones(P.shape[:2], bool)
+    confidence = np.zeros(P.shape[:2])
+    P[1, :, 2] += (1.0 - heights[1]) * np.exp(-d2 / 0.02)
+    confidence[1, corner] = 1.0
+    e2 = np.sum((grid - [0.6, -0.6]) ** 2, axis=1)
+    side = np.sqrt(e2) < 0.25
+    P[2, :, 2] += 0.45 * np.exp(-e2 / 0.02)
+    confidence[2, side] = 1.0
+    A = mean_of_trusted(P, observed & (confidence < 0.5))
+    out = repair_samples(P, A, observed, confidence, [1, 2], **repair_options(grid, truth))
+    (region,) = out[1].regions
+    assert region.fill == "kept"
+    best = min(region.errors["group"], region.errors["local"])
+    assert best > region.errors["smooth"] / 2, region.errors
+    assert np.array_equal(out[1].points, P[1])
+    (region,) = out[2].regions
+    assert region.fill != "kept"
+    assert np.abs(out[2].points[side] - truth[2, side]).max() < 0.05

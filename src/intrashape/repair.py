@@ -71,7 +71,13 @@ grown region). A fill that does not predict this sample's own outline around the
 no evidence against its measurement there. Measured on the generalization benchmark (issue
 8): a gap fill grafted a turtle's back into its body (1-IoU 0.013 damaged, 0.26 restored), an
 intact bent bone had its bend replaced by a chord (IoU 0.85 against its input); the own check
-catches both.
+catches both. Nor does a group-based fill replace a measurement when it validated less than
+``keep_factor`` times closer to the truth than the smooth fill of the same span: there the
+group knows little more of the shape than a bridge of its rim does, and the measurement,
+however far from the fill, is kept. In the benchmark's table of 2026-12-22, 13 replaced
+corrupted regions had validated at 0.53-0.99 times the smooth fill's error: none of their 12
+samples came out better than its input, the 6 intact ones lost IoU (down to 0.90) and a
+bone's and a jar's bite came out 2.2 times as far from the truth as before.
 
 A corrupted region whose rim fits the
 aligned group much worse than the validation samples' rims do (around a bite, screening finds
@@ -392,7 +398,9 @@ def repair_samples(
         (aligned on the rim) is this many times closer to it than the fill is. A
         group-based fill of a missing part that predicts the sample's own rim worse than the
         smooth fill is not used when its error ratio to the smooth fill there exceeds this
-        many times the validation samples' median ratio on the same rim.
+        many times the validation samples' median ratio on the same rim. Nor does a
+        group-based fill replace a measurement unless it validated this many times closer
+        to the truth than the smooth fill.
     ring_factor : float
         The sample's rim is doubtful when its ring residual exceeds this many times the
         validation samples' median ring residual.
@@ -663,7 +671,12 @@ def repair_samples(
                 )
                 if guess and (far or holed):
                     reasons.add("max_error")
-                far = far and not guess
+                # a group-based fill knows the shape there only when it validated
+                # keep_factor times closer to the truth than a smooth bridge of the span
+                knows = chosen == "smooth" or (
+                    errors[chosen] * keep_factor <= errors.get("smooth", np.nan)
+                )
+                far = far and not guess and knows
                 if holed and not far:
                     # kept as measured, its holes filled (smoothly where the fill is a guess)
                     chosen = "smooth" if guess else chosen
