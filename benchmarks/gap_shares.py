@@ -11,6 +11,7 @@ measured at or below it. Prints the smallest and largest shares and how many the
 
 import argparse
 import re
+from itertools import pairwise
 from pathlib import Path
 
 ENTRY = re.compile(r"(\d+) points (corrupt|missing) -> (\w+) \(held-out errors ([^)]*)\)")
@@ -27,8 +28,7 @@ def shares(work: Path) -> list[tuple[float, str, str, int, int]]:
             if not m:
                 continue
             entries = ENTRY.findall(m.group(2))
-            pairs = zip(entries, entries[1:], strict=False)  # each entry and the next
-            for (kept, kind, fill, err), (lost, kind2, _, err2) in pairs:
+            for (kept, kind, fill, err), (lost, kind2, _, err2) in pairwise(entries):
                 if (kind, fill, kind2) == ("corrupt", "kept", "missing") and err and err == err2:
                     share = int(lost) / int(kept)
                     found.append((share, group, m.group(1), int(lost), int(kept)))
